@@ -1,0 +1,151 @@
+//! `vantage`: the in-process command line of Vantage (no DDS).
+//!
+//! - `vantage render`: render one view of a scene and write the cloud as PLY.
+//! - `vantage episode`: run one viewpoint-optimization episode and print its trace.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use vantage_core::write_ply;
+use vantage_episode::{EpisodeConfig, EpisodeTrace, SimIo, run_loop};
+use vantage_sim::Robot;
+
+#[derive(Parser)]
+#[command(name = "vantage", version, about = "Viewpoint optimization for grasp synthesis, in-process")]
+struct Cli {
+    /// The arm's URDF (default: the project's built-in arm).
+    #[arg(long, global = true)]
+    urdf: Option<PathBuf>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render one view of an object at a seeded pose and write it as a PLY file.
+    Render {
+        /// Built-in object name or OBJ/STL path (`path.obj` or `path.obj@0.001` for a scale).
+        #[arg(long, default_value = "drill")]
+        object: String,
+        /// Seed of the object pose, the viewpoint and the noise.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output PLY file (camera optical frame).
+        #[arg(long, default_value = "view.ply")]
+        out: PathBuf,
+    },
+    /// Run one viewpoint-optimization episode and print the trace and the grasp.
+    Episode {
+        /// Built-in object name or OBJ/STL path.
+        #[arg(long, default_value = "drill")]
+        object: String,
+        /// Scene seed.
+        #[arg(long, default_value_t = 3)]
+        seed: u64,
+        /// Policy: random, heuristic, or a model file.
+        #[arg(long, default_value = "heuristic")]
+        policy: String,
+        /// Write the fused clouds (PLY) and the trace (JSON) into this folder.
+        #[arg(long)]
+        save: Option<PathBuf>,
+        /// Print the trace as JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn load_robot(urdf: Option<&Path>) -> Result<Arc<Robot>> {
+    let robot = match urdf {
+        Some(path) => Robot::from_urdf_file(path).with_context(|| format!("loading URDF {}", path.display()))?,
+        None => Robot::default_arm().context("loading the built-in URDF")?,
+    };
+    Ok(Arc::new(robot))
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    let robot = load_robot(cli.urdf.as_deref())?;
+    let config = EpisodeConfig::default();
+    match cli.command {
+        Command::Render { object, seed, out } => {
+            let (io, _sphere, (viewpoint, joints)) = SimIo::sample(&object, seed, robot.clone(), &config)?;
+            let pose = robot.camera_pose(&joints)?;
+            let depth = config.camera.render(&io.scene.world_mesh(), &pose, seed);
+            let cloud = depth.cloud();
+            let file = fs::File::create(&out).with_context(|| format!("creating {}", out.display()))?;
+            write_ply(file, &cloud.points).with_context(|| format!("writing {}", out.display()))?;
+            println!(
+                "rendered {object} (seed {seed}) from azimuth {:.1} deg, polar {:.1} deg: {} points -> {}",
+                viewpoint.azimuth.to_degrees(),
+                viewpoint.polar.to_degrees(),
+                cloud.len(),
+                out.display()
+            );
+        }
+        Command::Episode { object, seed, policy, save, json } => {
+            let mut policy = vantage_policy::policy_from_spec(&policy, seed)?;
+            let (mut io, sphere, start) = SimIo::sample(&object, seed, robot.clone(), &config)?;
+            let trace = run_loop(&mut io, policy.as_mut(), &robot, &sphere, start, &config.episode, (&object, seed))?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&trace)?);
+            } else {
+                print_trace(&trace);
+            }
+            if let Some(dir) = save {
+                save_episode(&dir, &trace)?;
+            }
+            if !trace.success {
+                bail!("no good grasp: {}", trace.reason);
+            }
+        }
+    }
+    Ok(())
+}
+
+fn print_trace(trace: &EpisodeTrace) {
+    println!("episode: object {} seed {} policy {}", trace.object, trace.seed, trace.policy);
+    println!("{:>4} {:>8} {:>8} {:>7} {:>7} {:>10} {:>8} {:>5}  reason", "view", "az(deg)", "pol(deg)", "fused", "object", "unexplored", "quality", "step");
+    for v in &trace.views {
+        println!(
+            "{:>4} {:>8.1} {:>8.1} {:>7} {:>7} {:>10} {:>8} {:>5}  {}",
+            v.view,
+            v.azimuth.to_degrees(),
+            v.polar.to_degrees(),
+            v.fused_points,
+            v.object_points,
+            v.unexplored_points,
+            v.quality.map(|q| format!("{q:.1}")).unwrap_or_else(|| "-".into()),
+            v.taken.map(|d| d.to_string()).unwrap_or_default(),
+            v.reason.as_deref().unwrap_or("good grasp"),
+        );
+    }
+    match (&trace.grasp, trace.success) {
+        (Some(g), true) => {
+            let t = g.pose.translation.vector;
+            println!(
+                "GRASP after {} steps: quality {:.1} deg, width {:.1} mm, position ({:.3}, {:.3}, {:.3}) m, approach ({:.2}, {:.2}, {:.2})",
+                trace.steps,
+                g.quality,
+                g.width * 1000.0,
+                t.x,
+                t.y,
+                t.z,
+                g.approach.x,
+                g.approach.y,
+                g.approach.z
+            );
+        }
+        _ => println!("NO GRASP: {}", trace.reason),
+    }
+}
+
+fn save_episode(dir: &Path, trace: &EpisodeTrace) -> Result<()> {
+    fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let path = dir.join("trace.json");
+    fs::write(&path, serde_json::to_string_pretty(trace)?).with_context(|| format!("writing {}", path.display()))?;
+    println!("saved trace to {}", path.display());
+    Ok(())
+}

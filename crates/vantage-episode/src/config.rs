@@ -1,0 +1,60 @@
+//! Episode configuration: one typed struct, loaded from the ROS params file by the
+//! nodes and built from defaults (plus flags) by the CLI.
+
+use serde::{Deserialize, Serialize};
+use vantage_grasp::GraspParams;
+use vantage_sim::DepthCamera;
+
+use crate::StitchConfig;
+
+/// The loop's own settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoopConfig {
+    /// Step limit (the paper's 5).
+    pub max_steps: u32,
+    /// Step size on the viewsphere, degrees (the paper's 20).
+    pub step_deg: f64,
+}
+
+impl Default for LoopConfig {
+    fn default() -> Self {
+        Self { max_steps: 5, step_deg: 20.0 }
+    }
+}
+
+/// Scene and viewsphere settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SceneConfig {
+    /// Viewsphere radius, metres.
+    pub radius: f64,
+    /// Largest polar angle from the vertical, degrees (the camera stays above the table).
+    pub max_polar_deg: f64,
+    /// Probability that a sampled object pose is standing rather than lying.
+    pub standing_probability: f64,
+    /// Half-size of the square of the table where the object is placed, metres.
+    pub xy_range: f64,
+}
+
+impl Default for SceneConfig {
+    fn default() -> Self {
+        Self { radius: 0.40, max_polar_deg: 85.0, standing_probability: 0.5, xy_range: 0.05 }
+    }
+}
+
+/// Everything an in-process episode needs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct EpisodeConfig {
+    /// The loop.
+    pub episode: LoopConfig,
+    /// Scene sampling and viewsphere.
+    pub scene: SceneConfig,
+    /// The simulated depth camera.
+    pub camera: DepthCamera,
+    /// Fusion, table removal and the unexplored region.
+    pub stitch: StitchConfig,
+    /// Grasp synthesis.
+    pub grasp: GraspParams,
+}

@@ -1,0 +1,1 @@
+//! Grasp synthesis: antipodal pair scoring and parallel-gripper collision checks.

@@ -1,0 +1,2 @@
+//! Criterion benches of the perception hot paths (filled in below).
+fn main() {}

@@ -1,0 +1,366 @@
+//! Voxel-grid downsampling and multi-view fusion.
+//!
+//! Both work on the same flat representation: the points are keyed by the integer
+//! index of the voxel they fall in (`floor(p / voxel)` per axis), the keys are radix
+//! sorted, and every run of equal keys becomes one cell holding the sum of its points
+//! (relative to the voxel's corner, so `f32` keeps full precision) and their count.
+//! The output is ordered by voxel index, lexicographically in (x, y, z), so it is
+//! deterministic and independent of the input order up to floating-point summation.
+
+use vantage_core::{Cloud, Point};
+
+use crate::error::{PerceptionError, positive};
+
+/// Bits of one axis' voxel index in a packed absolute key.
+const AXIS_BITS: u32 = 21;
+/// Voxel indices must lie in `-AXIS_LIMIT..AXIS_LIMIT`.
+const AXIS_LIMIT: i64 = 1 << (AXIS_BITS - 1);
+/// Width of one radix-sort digit.
+const DIGIT_BITS: u32 = 11;
+
+/// The fusion's default voxel edge, metres.
+pub const DEFAULT_VOXEL: f32 = 0.0075;
+
+/// One occupied voxel: its packed absolute key, the sum of its points' offsets from
+/// the voxel corner and how many points fell in it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Cell {
+    key: u64,
+    sum: [f32; 3],
+    count: u32,
+}
+
+impl Cell {
+    /// The voxel index `(ix, iy, iz)` of a packed key.
+    fn index(&self) -> [i64; 3] {
+        let mask = (1u64 << AXIS_BITS) - 1;
+        [
+            ((self.key >> (2 * AXIS_BITS)) & mask) as i64 - AXIS_LIMIT,
+            ((self.key >> AXIS_BITS) & mask) as i64 - AXIS_LIMIT,
+            (self.key & mask) as i64 - AXIS_LIMIT,
+        ]
+    }
+
+    /// The centroid of the points accumulated in this cell.
+    fn centroid(&self, voxel: f32) -> Point {
+        let i = self.index();
+        let n = self.count as f32;
+        Point::new(
+            i[0] as f32 * voxel + self.sum[0] / n,
+            i[1] as f32 * voxel + self.sum[1] / n,
+            i[2] as f32 * voxel + self.sum[2] / n,
+        )
+    }
+
+    /// Adds another cell of the same voxel.
+    fn absorb(&mut self, other: &Cell) {
+        for (s, o) in self.sum.iter_mut().zip(other.sum) {
+            *s += o;
+        }
+        // Saturating: a voxel would need 4 billion points to reach it.
+        self.count = self.count.saturating_add(other.count);
+    }
+}
+
+/// Reusable buffers of the cell computation (kept by [`Fusion`] across inserts).
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    keys: Vec<u64>,
+    tmp: Vec<u64>,
+    pairs: Vec<(u64, u32)>,
+}
+
+/// Computes the occupied cells of `points`, sorted by key, into `out` (cleared first).
+fn compute_cells(
+    points: &[Point],
+    voxel: f32,
+    scratch: &mut Scratch,
+    out: &mut Vec<Cell>,
+) -> Result<(), PerceptionError> {
+    positive("voxel", voxel)?;
+    out.clear();
+    if points.is_empty() {
+        return Ok(());
+    }
+    let inv = 1.0 / voxel;
+    // Pass 1: validate and find the index bounds.
+    let mut lo = [i64::MAX; 3];
+    let mut hi = [i64::MIN; 3];
+    for (index, p) in points.iter().enumerate() {
+        for a in 0..3 {
+            let f = (p[a] * inv).floor();
+            if !f.is_finite() {
+                return Err(PerceptionError::NonFinitePoint { index });
+            }
+            if f.abs() >= AXIS_LIMIT as f32 {
+                return Err(PerceptionError::OutOfVoxelRange { index, limit: AXIS_LIMIT });
+            }
+            let i = f as i64;
+            lo[a] = lo[a].min(i);
+            hi[a] = hi[a].max(i);
+        }
+    }
+    // Relative keys use only as many bits per axis as the bounds need.
+    let bits: [u32; 3] = std::array::from_fn(|a| 64 - ((hi[a] - lo[a]) as u64).leading_zeros());
+    let key_bits = bits[0] + bits[1] + bits[2];
+    let index_bits = 64 - ((points.len() - 1) as u64).leading_zeros();
+    let rel_key = |p: &Point| -> u64 {
+        let r = |a: usize| ((p[a] * inv).floor() as i64 - lo[a]) as u64;
+        (r(0) << (bits[1] + bits[2])) | (r(1) << bits[2]) | r(2)
+    };
+    // Pass 2: sort point indices by key. Keys and indices are packed into one u64 and
+    // radix sorted when they fit (the usual case); otherwise a comparison sort of pairs.
+    let layout = KeyLayout { lo, bits };
+    if key_bits + index_bits <= 64 {
+        let keys = &mut scratch.keys;
+        keys.clear();
+        keys.extend(points.iter().enumerate().map(|(i, p)| (rel_key(p) << index_bits) | i as u64));
+        radix_sort(keys, &mut scratch.tmp, index_bits, key_bits);
+        let mask = (1u64 << index_bits) - 1;
+        let sorted = keys.iter().map(|&k| (k >> index_bits, (k & mask) as usize));
+        reduce_runs(sorted, points, voxel, &layout, out);
+    } else {
+        let pairs = &mut scratch.pairs;
+        pairs.clear();
+        pairs.extend(points.iter().enumerate().map(|(i, p)| (rel_key(p), i as u32)));
+        pairs.sort_unstable();
+        let sorted = pairs.iter().map(|&(k, i)| (k, i as usize));
+        reduce_runs(sorted, points, voxel, &layout, out);
+    }
+    Ok(())
+}
+
+/// How relative keys pack voxel indices: `bits` per axis, offsets `lo`.
+struct KeyLayout {
+    lo: [i64; 3],
+    bits: [u32; 3],
+}
+
+impl KeyLayout {
+    /// The voxel index of a relative key.
+    fn unpack(&self, k: u64) -> [i64; 3] {
+        let (b, lo) = (self.bits, self.lo);
+        let m = |n: u32| (1u64 << n) - 1;
+        [
+            (k >> (b[1] + b[2])) as i64 + lo[0],
+            ((k >> b[2]) & m(b[1])) as i64 + lo[1],
+            (k & m(b[2])) as i64 + lo[2],
+        ]
+    }
+}
+
+/// Pushes one cell per run of equal relative keys of `sorted` (key, point index) onto `out`.
+fn reduce_runs(
+    sorted: impl Iterator<Item = (u64, usize)>,
+    points: &[Point],
+    voxel: f32,
+    layout: &KeyLayout,
+    out: &mut Vec<Cell>,
+) {
+    let start_cell = |k: u64| {
+        let i = layout.unpack(k);
+        let corner = [i[0] as f32 * voxel, i[1] as f32 * voxel, i[2] as f32 * voxel];
+        let key = i.iter().fold(0u64, |acc, &c| (acc << AXIS_BITS) | (c + AXIS_LIMIT) as u64);
+        (Cell { key, sum: [0.0; 3], count: 0 }, corner)
+    };
+    let mut run: Option<(u64, Cell, [f32; 3])> = None;
+    for (k, i) in sorted {
+        let (run_key, cell, corner) = match &mut run {
+            Some(r) if r.0 == k => r,
+            _ => {
+                if let Some((_, done, _)) = run.take() {
+                    out.push(done);
+                }
+                let (cell, corner) = start_cell(k);
+                run.insert((k, cell, corner))
+            }
+        };
+        debug_assert_eq!(*run_key, k);
+        let p = &points[i];
+        cell.sum[0] += p.x - corner[0];
+        cell.sum[1] += p.y - corner[1];
+        cell.sum[2] += p.z - corner[2];
+        cell.count += 1;
+    }
+    if let Some((_, done, _)) = run {
+        out.push(done);
+    }
+}
+
+/// LSD radix sort of `v` by bits `lo..lo + bits` (stable; lower bits keep input order).
+fn radix_sort(v: &mut Vec<u64>, tmp: &mut Vec<u64>, lo: u32, bits: u32) {
+    if bits == 0 {
+        return;
+    }
+    let passes = bits.div_ceil(DIGIT_BITS);
+    let width = bits.div_ceil(passes);
+    let mut counts = vec![0usize; 1 << width];
+    tmp.clear();
+    tmp.resize(v.len(), 0);
+    let mut shift = lo;
+    while shift < lo + bits {
+        let w = width.min(lo + bits - shift);
+        let mask = (1u64 << w) - 1;
+        counts.iter_mut().for_each(|c| *c = 0);
+        for &x in v.iter() {
+            counts[((x >> shift) & mask) as usize] += 1;
+        }
+        let mut acc = 0;
+        for c in counts.iter_mut() {
+            let n = *c;
+            *c = acc;
+            acc += n;
+        }
+        for &x in v.iter() {
+            let b = ((x >> shift) & mask) as usize;
+            tmp[counts[b]] = x;
+            counts[b] += 1;
+        }
+        std::mem::swap(v, tmp);
+        shift += w;
+    }
+}
+
+/// The centroid of the points in every occupied voxel of edge `voxel` (metres).
+///
+/// The output is sorted by voxel index (lexicographic in x, y, z). Runs in
+/// O(n) time with a radix sort of the voxel keys.
+///
+/// # Errors
+/// [`PerceptionError::InvalidParameter`] if `voxel` is not positive and finite,
+/// [`PerceptionError::NonFinitePoint`] for a NaN or infinite point and
+/// [`PerceptionError::OutOfVoxelRange`] for a point more than about a million voxels
+/// from the origin.
+///
+/// ```
+/// use vantage_core::Point;
+/// use vantage_perception::voxel_downsample;
+/// let pts = [Point::new(0.001, 0.0, 0.0), Point::new(0.003, 0.0, 0.0), Point::new(0.5, 0.0, 0.0)];
+/// let out = voxel_downsample(&pts, 0.01).unwrap();
+/// assert_eq!(out.len(), 2);
+/// assert!((out[0].x - 0.002).abs() < 1e-6);
+/// ```
+pub fn voxel_downsample(points: &[Point], voxel: f32) -> Result<Vec<Point>, PerceptionError> {
+    let mut cells = Vec::new();
+    compute_cells(points, voxel, &mut Scratch::default(), &mut cells)?;
+    Ok(cells.iter().map(|c| c.centroid(voxel)).collect())
+}
+
+/// Fuses views (world-frame clouds) into a voxel map.
+///
+/// Each occupied voxel keeps the running sum and count of every point inserted into it,
+/// so the fused cloud ([`Fusion::cloud`], one centroid per voxel) is bounded by the
+/// number of occupied voxels however many views are inserted.
+#[derive(Debug, Clone)]
+pub struct Fusion {
+    voxel: f32,
+    /// Occupied cells sorted by key.
+    cells: Vec<Cell>,
+    /// The cells of the view being inserted.
+    incoming: Vec<Cell>,
+    /// The merge target, swapped with `cells`.
+    merged: Vec<Cell>,
+    scratch: Scratch,
+}
+
+impl Default for Fusion {
+    /// A fusion with the default 7.5 mm voxel ([`DEFAULT_VOXEL`]).
+    fn default() -> Self {
+        Self::with_voxel_unchecked(DEFAULT_VOXEL)
+    }
+}
+
+impl Fusion {
+    /// An empty fusion with voxel edge `voxel` metres.
+    ///
+    /// # Errors
+    /// [`PerceptionError::InvalidParameter`] if `voxel` is not positive and finite.
+    pub fn new(voxel: f32) -> Result<Self, PerceptionError> {
+        positive("voxel", voxel)?;
+        Ok(Self::with_voxel_unchecked(voxel))
+    }
+
+    fn with_voxel_unchecked(voxel: f32) -> Self {
+        Self {
+            voxel,
+            cells: Vec::new(),
+            incoming: Vec::new(),
+            merged: Vec::new(),
+            scratch: Scratch::default(),
+        }
+    }
+
+    /// The voxel edge, metres.
+    pub fn voxel(&self) -> f32 {
+        self.voxel
+    }
+
+    /// Adds a view, already in the world frame.
+    ///
+    /// On error the fusion is unchanged.
+    ///
+    /// # Errors
+    /// [`PerceptionError::OutOfVoxelRange`] for a point more than about a million voxels
+    /// from the origin.
+    ///
+    /// ```
+    /// use vantage_core::{Cloud, Point};
+    /// use vantage_perception::Fusion;
+    /// let mut fusion = Fusion::default();
+    /// let view = Cloud::from_points_lossy([Point::new(0.0, 0.0, 0.0), Point::new(0.1, 0.0, 0.0)]);
+    /// fusion.insert(&view).unwrap();
+    /// fusion.insert(&view).unwrap();
+    /// assert_eq!(fusion.len(), 2);
+    /// ```
+    pub fn insert(&mut self, cloud_world: &Cloud) -> Result<(), PerceptionError> {
+        compute_cells(&cloud_world.points, self.voxel, &mut self.scratch, &mut self.incoming)?;
+        let (a, b) = (&self.cells, &self.incoming);
+        let merged = &mut self.merged;
+        merged.clear();
+        merged.reserve(a.len() + b.len());
+        let (mut i, mut j) = (0, 0);
+        while i < a.len() && j < b.len() {
+            match a[i].key.cmp(&b[j].key) {
+                std::cmp::Ordering::Less => {
+                    merged.push(a[i]);
+                    i += 1;
+                }
+                std::cmp::Ordering::Greater => {
+                    merged.push(b[j]);
+                    j += 1;
+                }
+                std::cmp::Ordering::Equal => {
+                    let mut c = a[i];
+                    c.absorb(&b[j]);
+                    merged.push(c);
+                    i += 1;
+                    j += 1;
+                }
+            }
+        }
+        merged.extend_from_slice(&a[i..]);
+        merged.extend_from_slice(&b[j..]);
+        std::mem::swap(&mut self.cells, &mut self.merged);
+        Ok(())
+    }
+
+    /// The fused cloud: one centroid per occupied voxel, sorted by voxel index.
+    pub fn cloud(&self) -> Cloud {
+        Cloud { points: self.cells.iter().map(|c| c.centroid(self.voxel)).collect() }
+    }
+
+    /// Number of occupied voxels (the size of [`Fusion::cloud`]).
+    pub fn len(&self) -> usize {
+        self.cells.len()
+    }
+
+    /// Whether nothing has been inserted since creation or the last [`Fusion::clear`].
+    pub fn is_empty(&self) -> bool {
+        self.cells.is_empty()
+    }
+
+    /// Forgets every inserted view (keeps the voxel size and the buffers).
+    pub fn clear(&mut self) {
+        self.cells.clear();
+    }
+}

@@ -1,0 +1,1 @@
+//! Simulation: URDF arm kinematics, viewsphere, objects, scenes and depth rendering.
