@@ -13,7 +13,7 @@ mod stitch;
 
 pub use config::{EpisodeConfig, LoopConfig, SceneConfig};
 pub use runner::{
-    EpisodeError, EpisodeIo, EpisodeTrace, Observation, StepRecord, ViewTarget, relative_angles, run_loop,
+    EpisodeError, EpisodeIo, EpisodeTrace, Observation, StepRecord, ViewTarget, run_loop,
 };
 pub use sim_io::{SimIo, run_sim_episode};
 pub use stitch::{StitchConfig, StitchError, Stitcher};

@@ -131,16 +131,6 @@ impl EpisodeTrace {
     }
 }
 
-/// Angles of `vp` relative to `start`: (azimuth wrapped to (-pi, pi], polar), radians.
-pub fn relative_angles(start: &Viewpoint, vp: &Viewpoint) -> (f64, f64) {
-    use std::f64::consts::{PI, TAU};
-    let mut da = (vp.azimuth - start.azimuth).rem_euclid(TAU);
-    if da > PI {
-        da -= TAU;
-    }
-    (da, vp.polar - start.polar)
-}
-
 /// Salt of the workspace-replacement RNG, so it is independent of the policy's own.
 const REPLACEMENT_SALT: u64 = 0x5EED_0F_57E9;
 
@@ -203,7 +193,7 @@ pub fn run_loop(
             views.push(record);
             return Ok(finish(views, format!("no good grasp within {} steps (last view: {why})", cfg.max_steps)));
         }
-        let (da, dp) = relative_angles(&start_vp, &target.viewpoint);
+        let (da, dp) = target.viewpoint.relative_to(&start_vp);
         let state = state_vector(&obs.object, &obs.unexplored, da, dp)
             .map(|s| s.0)
             .unwrap_or([0.0; STATE_LEN]);

@@ -6,7 +6,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use vantage_grasp::{GraspOutcome, synthesize};
 use vantage_policy::Policy;
-use vantage_sim::{DepthCamera, Mesh, PoseSampling, Robot, Scene, Viewpoint, Viewsphere, sample_start};
+use vantage_sim::{DepthCamera, Mesh, PoseSampling, Robot, Scene, TableSpec, Viewpoint, Viewsphere, sample_start};
 
 use crate::{EpisodeConfig, EpisodeError, EpisodeIo, EpisodeTrace, Observation, Stitcher, ViewTarget, run_loop};
 
@@ -28,6 +28,7 @@ pub struct SimIo {
     stitcher: Stitcher,
     grasp: vantage_grasp::GraspParams,
     noise_seed: u64,
+    last: Option<Observation>,
 }
 
 impl SimIo {
@@ -39,10 +40,11 @@ impl SimIo {
             scene: Arc::new(scene),
             world_mesh,
             robot,
-            camera: config.camera.clone(),
+            camera: config.camera,
             stitcher,
             grasp: config.grasp.clone(),
             noise_seed: seed,
+            last: None,
         })
     }
 
@@ -65,7 +67,7 @@ impl SimIo {
         };
         let mut pose_rng = ChaCha8Rng::seed_from_u64(seed ^ POSE_SALT);
         let pose = vantage_sim::sample_object_pose(&mesh, &mut pose_rng, &sampling).map_err(|e| setup(&e))?;
-        let scene = Scene::new(object, mesh, pose);
+        let scene = Scene { object_name: object.to_string(), object: mesh, object_pose: pose, table: TableSpec::default() };
         let sphere = Viewsphere {
             centre: scene.viewsphere_centre(),
             radius: config.scene.radius,
@@ -75,6 +77,11 @@ impl SimIo {
         let start = sample_start(&robot, &sphere, &mut start_rng).map_err(|e| setup(&e))?;
         let io = Self::new(scene, robot, config, seed)?;
         Ok((io, sphere, start))
+    }
+
+    /// The fused clouds of the latest view, if any.
+    pub fn last_observation(&self) -> Option<&Observation> {
+        self.last.as_ref()
     }
 
     /// The arm.
@@ -88,8 +95,13 @@ impl EpisodeIo for SimIo {
         let k = target.step_index;
         let fail = |message: String| EpisodeError::Observe { step_index: k, message };
         let pose = self.robot.camera_pose(&target.joints).map_err(|e| fail(e.to_string()))?;
-        let depth = self.camera.render(&self.world_mesh, &pose, self.noise_seed.wrapping_add(k as u64));
-        self.stitcher.add_view(&depth.cloud(), &pose).map_err(|e| fail(e.to_string()))
+        let depth = self
+            .camera
+            .render(&self.world_mesh, &pose, self.noise_seed.wrapping_add(k as u64))
+            .map_err(|e| fail(e.to_string()))?;
+        let obs = self.stitcher.add_view(&depth.cloud(), &pose).map_err(|e| fail(e.to_string()))?;
+        self.last = Some(obs.clone());
+        Ok(obs)
     }
 
     fn synthesize(&mut self, obs: &Observation, step_index: u32) -> Result<GraspOutcome, EpisodeError> {

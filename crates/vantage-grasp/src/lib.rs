@@ -1,1 +1,25 @@
 //! Grasp synthesis: antipodal pair scoring and parallel-gripper collision checks.
+//!
+//! [`synthesize`] implements the grasp synthesis of Calli et al. (Advanced Robotics
+//! 2018): the object cloud is downsampled, normals and curvature are estimated, every
+//! nearby pair of flat contact points is scored with the antipodal metric
+//! [`pair_quality`] (force-moment balance), and the best pairs are tried, best first,
+//! with a parallel gripper ([`Gripper`], sized by [`GripperGeometry`]) at several
+//! approach directions until one is free of the object, the table and the unexplored
+//! space.
+//!
+//! Frames: the world has `z` up with the table top at `z = 0`; a grasp pose is
+//! world <- TCP, the TCP frame being described on [`GripperGeometry`].
+
+mod gripper;
+mod pairs;
+mod params;
+mod quality;
+mod surface;
+mod synthesize;
+
+pub use gripper::Gripper;
+pub use pairs::{PairScores, ScoredPair, score_pairs};
+pub use params::{GraspParams, GripperGeometry, ParamsError};
+pub use quality::pair_quality;
+pub use synthesize::{FailReason, Grasp, GraspError, GraspOutcome, synthesize};

@@ -17,7 +17,11 @@ pub struct Point {
     /// z.
     pub z: f64,
 }
-ros_type!(Point, "geometry_msgs/msg/Point", [("x", "float64"), ("y", "float64"), ("z", "float64")]);
+ros_type!(
+    Point,
+    "geometry_msgs/msg/Point",
+    [("x", "float64"), ("y", "float64"), ("z", "float64")]
+);
 
 /// `geometry_msgs/msg/Vector3`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -29,7 +33,11 @@ pub struct Vector3 {
     /// z.
     pub z: f64,
 }
-ros_type!(Vector3, "geometry_msgs/msg/Vector3", [("x", "float64"), ("y", "float64"), ("z", "float64")]);
+ros_type!(
+    Vector3,
+    "geometry_msgs/msg/Vector3",
+    [("x", "float64"), ("y", "float64"), ("z", "float64")]
+);
 
 /// `geometry_msgs/msg/Quaternion` (x, y, z, w). The default is the identity, as in ROS.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -43,11 +51,25 @@ pub struct Quaternion {
     /// w (the scalar part).
     pub w: f64,
 }
-ros_type!(Quaternion, "geometry_msgs/msg/Quaternion", [("x", "float64"), ("y", "float64"), ("z", "float64"), ("w", "float64")]);
+ros_type!(
+    Quaternion,
+    "geometry_msgs/msg/Quaternion",
+    [
+        ("x", "float64"),
+        ("y", "float64"),
+        ("z", "float64"),
+        ("w", "float64")
+    ]
+);
 
 impl Default for Quaternion {
     fn default() -> Self {
-        Self { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }
+        Self {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }
     }
 }
 
@@ -59,7 +81,14 @@ pub struct Pose {
     /// Orientation.
     pub orientation: Quaternion,
 }
-ros_type!(Pose, "geometry_msgs/msg/Pose", [("position", "geometry_msgs/Point"), ("orientation", "geometry_msgs/Quaternion")]);
+ros_type!(
+    Pose,
+    "geometry_msgs/msg/Pose",
+    [
+        ("position", "geometry_msgs/Point"),
+        ("orientation", "geometry_msgs/Quaternion")
+    ]
+);
 
 /// `geometry_msgs/msg/PoseStamped`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -69,7 +98,14 @@ pub struct PoseStamped {
     /// The pose in `header.frame_id`.
     pub pose: Pose,
 }
-ros_type!(PoseStamped, "geometry_msgs/msg/PoseStamped", [("header", "std_msgs/Header"), ("pose", "geometry_msgs/Pose")]);
+ros_type!(
+    PoseStamped,
+    "geometry_msgs/msg/PoseStamped",
+    [
+        ("header", "std_msgs/Header"),
+        ("pose", "geometry_msgs/Pose")
+    ]
+);
 
 /// `geometry_msgs/msg/Transform`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -79,7 +115,14 @@ pub struct Transform {
     /// Rotation.
     pub rotation: Quaternion,
 }
-ros_type!(Transform, "geometry_msgs/msg/Transform", [("translation", "geometry_msgs/Vector3"), ("rotation", "geometry_msgs/Quaternion")]);
+ros_type!(
+    Transform,
+    "geometry_msgs/msg/Transform",
+    [
+        ("translation", "geometry_msgs/Vector3"),
+        ("rotation", "geometry_msgs/Quaternion")
+    ]
+);
 
 /// `geometry_msgs/msg/TransformStamped`: `header.frame_id <- child_frame_id`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -91,4 +134,12 @@ pub struct TransformStamped {
     /// Maps child-frame points into the parent frame.
     pub transform: Transform,
 }
-ros_type!(TransformStamped, "geometry_msgs/msg/TransformStamped", [("header", "std_msgs/Header"), ("child_frame_id", "string"), ("transform", "geometry_msgs/Transform")]);
+ros_type!(
+    TransformStamped,
+    "geometry_msgs/msg/TransformStamped",
+    [
+        ("header", "std_msgs/Header"),
+        ("child_frame_id", "string"),
+        ("transform", "geometry_msgs/Transform")
+    ]
+);

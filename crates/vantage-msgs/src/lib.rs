@@ -33,7 +33,9 @@ pub mod visualization_msgs;
 
 use serde::{Serialize, de::DeserializeOwned};
 
-pub use pointcloud::{CloudError, DecodeOptions, DecodedCloud, encode_cloud, encode_xyz};
+pub use pointcloud::{
+    CloudError, DecodeOptions, DecodedCloud, decode_xyz, encode_cloud, encode_xyz,
+};
 
 /// A ROS 2 message type: its fully qualified name and its field layout.
 pub trait RosType: Serialize + DeserializeOwned + Default + Clone + Send + 'static {

@@ -20,7 +20,16 @@ pub struct PointField {
     /// Number of elements of the field.
     pub count: u32,
 }
-ros_type!(PointField, "sensor_msgs/msg/PointField", [("name", "string"), ("offset", "uint32"), ("datatype", "uint8"), ("count", "uint32")]);
+ros_type!(
+    PointField,
+    "sensor_msgs/msg/PointField",
+    [
+        ("name", "string"),
+        ("offset", "uint32"),
+        ("datatype", "uint8"),
+        ("count", "uint32")
+    ]
+);
 
 impl PointField {
     /// `int8`.
@@ -75,17 +84,21 @@ pub struct PointCloud2 {
     /// True when no point is invalid (non-finite).
     pub is_dense: bool,
 }
-ros_type!(PointCloud2, "sensor_msgs/msg/PointCloud2", [
-    ("header", "std_msgs/Header"),
-    ("height", "uint32"),
-    ("width", "uint32"),
-    ("fields", "sensor_msgs/PointField[]"),
-    ("is_bigendian", "bool"),
-    ("point_step", "uint32"),
-    ("row_step", "uint32"),
-    ("data", "uint8[]"),
-    ("is_dense", "bool"),
-]);
+ros_type!(
+    PointCloud2,
+    "sensor_msgs/msg/PointCloud2",
+    [
+        ("header", "std_msgs/Header"),
+        ("height", "uint32"),
+        ("width", "uint32"),
+        ("fields", "sensor_msgs/PointField[]"),
+        ("is_bigendian", "bool"),
+        ("point_step", "uint32"),
+        ("row_step", "uint32"),
+        ("data", "uint8[]"),
+        ("is_dense", "bool"),
+    ]
+);
 
 /// `sensor_msgs/msg/JointState`: names with positions (and optionally velocities and
 /// efforts; empty when not known).
@@ -102,13 +115,17 @@ pub struct JointState {
     /// Efforts.
     pub effort: Vec<f64>,
 }
-ros_type!(JointState, "sensor_msgs/msg/JointState", [
-    ("header", "std_msgs/Header"),
-    ("name", "string[]"),
-    ("position", "float64[]"),
-    ("velocity", "float64[]"),
-    ("effort", "float64[]"),
-]);
+ros_type!(
+    JointState,
+    "sensor_msgs/msg/JointState",
+    [
+        ("header", "std_msgs/Header"),
+        ("name", "string[]"),
+        ("position", "float64[]"),
+        ("velocity", "float64[]"),
+        ("effort", "float64[]"),
+    ]
+);
 
 /// `sensor_msgs/msg/CompressedImage` (needed by `visualization_msgs/Marker`'s texture).
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -121,4 +138,12 @@ pub struct CompressedImage {
     #[serde(with = "serde_bytes")]
     pub data: Vec<u8>,
 }
-ros_type!(CompressedImage, "sensor_msgs/msg/CompressedImage", [("header", "std_msgs/Header"), ("format", "string"), ("data", "uint8[]")]);
+ros_type!(
+    CompressedImage,
+    "sensor_msgs/msg/CompressedImage",
+    [
+        ("header", "std_msgs/Header"),
+        ("format", "string"),
+        ("data", "uint8[]")
+    ]
+);

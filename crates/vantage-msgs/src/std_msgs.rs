@@ -13,12 +13,19 @@ pub struct Header {
     /// Coordinate frame of the data.
     pub frame_id: String,
 }
-ros_type!(Header, "std_msgs/msg/Header", [("stamp", "builtin_interfaces/Time"), ("frame_id", "string")]);
+ros_type!(
+    Header,
+    "std_msgs/msg/Header",
+    [("stamp", "builtin_interfaces/Time"), ("frame_id", "string")]
+);
 
 impl Header {
     /// A header in `frame_id` stamped `stamp`.
     pub fn new(stamp: Time, frame_id: impl Into<String>) -> Self {
-        Self { stamp, frame_id: frame_id.into() }
+        Self {
+            stamp,
+            frame_id: frame_id.into(),
+        }
     }
 }
 
@@ -42,4 +49,13 @@ pub struct ColorRGBA {
     /// Alpha (1 = opaque).
     pub a: f32,
 }
-ros_type!(ColorRGBA, "std_msgs/msg/ColorRGBA", [("r", "float32"), ("g", "float32"), ("b", "float32"), ("a", "float32")]);
+ros_type!(
+    ColorRGBA,
+    "std_msgs/msg/ColorRGBA",
+    [
+        ("r", "float32"),
+        ("g", "float32"),
+        ("b", "float32"),
+        ("a", "float32")
+    ]
+);

@@ -14,7 +14,11 @@ pub struct TriggerRequest {
     /// Always 0; rosidl's placeholder member.
     pub structure_needs_at_least_one_member: u8,
 }
-ros_type!(TriggerRequest, "std_srvs/srv/Trigger_Request", [("structure_needs_at_least_one_member", "uint8")]);
+ros_type!(
+    TriggerRequest,
+    "std_srvs/srv/Trigger_Request",
+    [("structure_needs_at_least_one_member", "uint8")]
+);
 
 /// `std_srvs/srv/Trigger` response.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -24,7 +28,11 @@ pub struct TriggerResponse {
     /// Informational, e.g. an error message.
     pub message: String,
 }
-ros_type!(TriggerResponse, "std_srvs/srv/Trigger_Response", [("success", "bool"), ("message", "string")]);
+ros_type!(
+    TriggerResponse,
+    "std_srvs/srv/Trigger_Response",
+    [("success", "bool"), ("message", "string")]
+);
 
 ros_service!(
     /// `std_srvs/srv/Trigger`.

@@ -11,4 +11,8 @@ pub struct TFMessage {
     /// The transforms.
     pub transforms: Vec<TransformStamped>,
 }
-ros_type!(TFMessage, "tf2_msgs/msg/TFMessage", [("transforms", "geometry_msgs/TransformStamped[]")]);
+ros_type!(
+    TFMessage,
+    "tf2_msgs/msg/TFMessage",
+    [("transforms", "geometry_msgs/TransformStamped[]")]
+);

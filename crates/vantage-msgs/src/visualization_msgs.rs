@@ -17,7 +17,11 @@ pub struct UVCoordinate {
     /// v.
     pub v: f32,
 }
-ros_type!(UVCoordinate, "visualization_msgs/msg/UVCoordinate", [("u", "float32"), ("v", "float32")]);
+ros_type!(
+    UVCoordinate,
+    "visualization_msgs/msg/UVCoordinate",
+    [("u", "float32"), ("v", "float32")]
+);
 
 /// `visualization_msgs/msg/MeshFile`: a mesh embedded in a marker.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -28,7 +32,11 @@ pub struct MeshFile {
     #[serde(with = "serde_bytes")]
     pub data: Vec<u8>,
 }
-ros_type!(MeshFile, "visualization_msgs/msg/MeshFile", [("filename", "string"), ("data", "uint8[]")]);
+ros_type!(
+    MeshFile,
+    "visualization_msgs/msg/MeshFile",
+    [("filename", "string"), ("data", "uint8[]")]
+);
 
 /// `visualization_msgs/msg/Marker` (Jazzy).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -73,27 +81,31 @@ pub struct Marker {
     /// Use the mesh's own materials.
     pub mesh_use_embedded_materials: bool,
 }
-ros_type!(Marker, "visualization_msgs/msg/Marker", [
-    ("header", "std_msgs/Header"),
-    ("ns", "string"),
-    ("id", "int32"),
-    ("type", "int32"),
-    ("action", "int32"),
-    ("pose", "geometry_msgs/Pose"),
-    ("scale", "geometry_msgs/Vector3"),
-    ("color", "std_msgs/ColorRGBA"),
-    ("lifetime", "builtin_interfaces/Duration"),
-    ("frame_locked", "bool"),
-    ("points", "geometry_msgs/Point[]"),
-    ("colors", "std_msgs/ColorRGBA[]"),
-    ("texture_resource", "string"),
-    ("texture", "sensor_msgs/CompressedImage"),
-    ("uv_coordinates", "visualization_msgs/UVCoordinate[]"),
-    ("text", "string"),
-    ("mesh_resource", "string"),
-    ("mesh_file", "visualization_msgs/MeshFile"),
-    ("mesh_use_embedded_materials", "bool"),
-]);
+ros_type!(
+    Marker,
+    "visualization_msgs/msg/Marker",
+    [
+        ("header", "std_msgs/Header"),
+        ("ns", "string"),
+        ("id", "int32"),
+        ("type", "int32"),
+        ("action", "int32"),
+        ("pose", "geometry_msgs/Pose"),
+        ("scale", "geometry_msgs/Vector3"),
+        ("color", "std_msgs/ColorRGBA"),
+        ("lifetime", "builtin_interfaces/Duration"),
+        ("frame_locked", "bool"),
+        ("points", "geometry_msgs/Point[]"),
+        ("colors", "std_msgs/ColorRGBA[]"),
+        ("texture_resource", "string"),
+        ("texture", "sensor_msgs/CompressedImage"),
+        ("uv_coordinates", "visualization_msgs/UVCoordinate[]"),
+        ("text", "string"),
+        ("mesh_resource", "string"),
+        ("mesh_file", "visualization_msgs/MeshFile"),
+        ("mesh_use_embedded_materials", "bool"),
+    ]
+);
 
 impl Marker {
     /// Arrow.
@@ -136,4 +148,8 @@ pub struct MarkerArray {
     /// The markers.
     pub markers: Vec<Marker>,
 }
-ros_type!(MarkerArray, "visualization_msgs/msg/MarkerArray", [("markers", "visualization_msgs/Marker[]")]);
+ros_type!(
+    MarkerArray,
+    "visualization_msgs/msg/MarkerArray",
+    [("markers", "visualization_msgs/Marker[]")]
+);

@@ -86,7 +86,8 @@ mod tests {
             let mut sorted = ev;
             sorted.sort_by(f64::total_cmp);
             for (got, want) in vals.iter().zip(sorted) {
-                assert!((got - want).abs() < 1e-9, "case {case}: eigenvalues {vals:?} vs {sorted:?}, axis {axis:?}");
+                // The trigonometric solution loses ~half the digits on repeated roots.
+                assert!((got - want).abs() < 1e-7, "case {case}: eigenvalues {vals:?} vs {sorted:?}, axis {axis:?}");
             }
             let expected = rot.matrix().column(0).into_owned();
             assert!(v.dot(&expected).abs() > 1.0 - 1e-6, "case {case}: vector {v:?} vs {expected:?}, values {ev:?}");
@@ -100,7 +101,7 @@ mod tests {
         assert_eq!(v, Vector3::z());
         // Rank one (points on a line along x): the smallest eigenspace is the y-z plane.
         let (vals, v) = smallest_eigen(&[[2.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]);
-        assert!(vals[0].abs() < 1e-12 && vals[1].abs() < 1e-12 && (vals[2] - 2.0).abs() < 1e-12);
+        assert!(vals[0].abs() < 1e-7 && vals[1].abs() < 1e-7 && (vals[2] - 2.0).abs() < 1e-7, "{vals:?}");
         assert!((v.norm() - 1.0).abs() < 1e-12 && v.x.abs() < 1e-12);
     }
 }

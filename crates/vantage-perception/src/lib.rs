@@ -2,11 +2,26 @@
 //!
 //! Every function here is a plain library call on [`vantage_core::Cloud`]s and point
 //! slices (finite `f32` points, metres). The world frame has the table top at z = 0,
-//! z up. Nothing here allocates per point in a hot loop or uses a hash map: spatial
-//! structures are flat sorted arrays and uniform grids.
+//! z up. Spatial structures are flat sorted arrays and uniform grids, not hash maps.
+//!
+//! The episode's perception chain, per view:
+//! [`Fusion::insert`] -> [`split_table`] -> (first view) [`UnexploredRegion::init`] ->
+//! [`UnexploredRegion::carve`] -> [`state_vector`]; the grasp synthesizer uses
+//! [`estimate_normals`] and [`PointGrid`].
 
+mod eigen;
 mod error;
+mod haf;
+mod normals;
+mod plane;
+mod unexplored;
 mod voxel;
 
 pub use error::PerceptionError;
+pub use haf::{HAF_CELLS, HAF_SIDE, HafGrid, STATE_LEN, State, UNEXPLORED_GRID_SCALE, haf, state_vector};
+pub use normals::{
+    NormalEstimate, NormalParams, PointGrid, estimate_normals, orient_normals_outward, orient_normals_towards,
+};
+pub use plane::{PlaneFit, RansacParams, Roi, TableParams, TableSplit, segment_plane, split_table};
+pub use unexplored::{UnexploredParams, UnexploredRegion};
 pub use voxel::{DEFAULT_VOXEL, Fusion, voxel_downsample};

@@ -364,3 +364,125 @@ impl Fusion {
         self.cells.clear();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use std::collections::BTreeMap;
+
+    /// Reference: centroids per voxel via a BTreeMap of f64 sums, ordered by index.
+    fn reference(points: &[Point], voxel: f32) -> Vec<Point> {
+        let mut map: BTreeMap<[i64; 3], ([f64; 3], usize)> = BTreeMap::new();
+        for p in points {
+            let key = [0, 1, 2].map(|a| (p[a] / voxel).floor() as i64);
+            let e = map.entry(key).or_insert(([0.0; 3], 0));
+            for a in 0..3 {
+                e.0[a] += f64::from(p[a]);
+            }
+            e.1 += 1;
+        }
+        map.values()
+            .map(|(s, n)| Point::new((s[0] / *n as f64) as f32, (s[1] / *n as f64) as f32, (s[2] / *n as f64) as f32))
+            .collect()
+    }
+
+    fn random_cloud(rng: &mut ChaCha8Rng, n: usize, half: f32) -> Vec<Point> {
+        (0..n)
+            .map(|_| {
+                Point::new(rng.random_range(-half..half), rng.random_range(-half..half), rng.random_range(-half..half))
+            })
+            .collect()
+    }
+
+    fn assert_close(got: &[Point], want: &[Point], tol: f32, ctx: &str) {
+        assert_eq!(got.len(), want.len(), "{ctx}: sizes differ");
+        for (i, (g, w)) in got.iter().zip(want).enumerate() {
+            assert!((g - w).norm() <= tol, "{ctx}: centroid {i}: {g:?} vs {w:?}");
+        }
+    }
+
+    #[test]
+    fn downsample_matches_reference_centroids() {
+        for seed in 0..20u64 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let n = rng.random_range(1..5000);
+            let half = rng.random_range(0.01..0.5);
+            let voxel = rng.random_range(0.002..0.05);
+            let pts = random_cloud(&mut rng, n, half);
+            let ctx = format!("seed {seed}: n {n}, half {half}, voxel {voxel}");
+            let got = voxel_downsample(&pts, voxel).unwrap();
+            let bound = ((2.0 * half / voxel).ceil() as usize + 1).pow(3);
+            assert!(got.len() <= n.min(bound), "{ctx}: {} cells", got.len());
+            // Every centroid lies inside its voxel: the cells' relative order equals
+            // the reference's (BTreeMap) order.
+            assert_close(&got, &reference(&pts, voxel), voxel * 1e-3, &ctx);
+        }
+    }
+
+    #[test]
+    fn downsample_far_apart_points_uses_wide_keys() {
+        // Keys need 3 x 21 bits here, so the packed radix path cannot hold the index.
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut pts = random_cloud(&mut rng, 2000, 7000.0);
+        pts.extend(random_cloud(&mut rng, 2000, 0.05));
+        let got = voxel_downsample(&pts, 0.0075).unwrap();
+        assert_close(&got, &reference(&pts, 0.0075), 1e-3, "wide keys");
+    }
+
+    #[test]
+    fn downsample_rejects_bad_input() {
+        let p = [Point::new(0.0, 0.0, 0.0)];
+        for v in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+            assert!(matches!(voxel_downsample(&p, v), Err(PerceptionError::InvalidParameter { name: "voxel", .. })));
+        }
+        let bad = [Point::new(0.0, 0.0, 0.0), Point::new(f32::NAN, 0.0, 0.0)];
+        assert_eq!(voxel_downsample(&bad, 0.01), Err(PerceptionError::NonFinitePoint { index: 1 }));
+        let far = [Point::new(0.0, 1e5, 0.0)];
+        assert!(matches!(voxel_downsample(&far, 0.01), Err(PerceptionError::OutOfVoxelRange { index: 0, .. })));
+        assert!(voxel_downsample(&[], 0.01).unwrap().is_empty());
+    }
+
+    #[test]
+    fn fusing_the_same_view_twice_does_not_grow() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let view = Cloud { points: random_cloud(&mut rng, 20_000, 0.2) };
+        let mut fusion = Fusion::default();
+        fusion.insert(&view).unwrap();
+        let once = fusion.cloud();
+        fusion.insert(&view).unwrap();
+        assert_eq!(fusion.len(), once.len());
+        assert_close(&fusion.cloud().points, &once.points, 1e-6, "twice");
+        assert_close(&once.points, &voxel_downsample(&view.points, DEFAULT_VOXEL).unwrap(), 1e-6, "once");
+    }
+
+    #[test]
+    fn fusion_of_views_equals_downsample_of_their_union() {
+        for seed in 0..5u64 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let views: Vec<Cloud> =
+                (0..4).map(|_| Cloud { points: random_cloud(&mut rng, 3000, 0.1) }).collect();
+            let mut fusion = Fusion::new(0.01).unwrap();
+            let mut union = Vec::new();
+            for v in &views {
+                fusion.insert(v).unwrap();
+                union.extend_from_slice(&v.points);
+            }
+            assert_close(&fusion.cloud().points, &reference(&union, 0.01), 1e-5, &format!("seed {seed}"));
+            fusion.clear();
+            assert!(fusion.is_empty() && fusion.cloud().is_empty());
+        }
+    }
+
+    #[test]
+    fn fusion_validates_and_keeps_state_on_error() {
+        assert!(Fusion::new(0.0).is_err());
+        assert!(Fusion::new(f32::NAN).is_err());
+        let mut fusion = Fusion::new(0.01).unwrap();
+        fusion.insert(&Cloud { points: vec![Point::new(0.0, 0.0, 0.0)] }).unwrap();
+        let far = Cloud { points: vec![Point::new(0.5, 0.0, 0.0), Point::new(1e5, 0.0, 0.0)] };
+        assert!(fusion.insert(&far).is_err());
+        assert_eq!(fusion.len(), 1);
+    }
+}

@@ -30,15 +30,19 @@ mod train;
 
 pub use label::{DirectionOutcome, assign_label};
 pub use lda::Lda;
-pub use model::{MODEL_FORMAT, MODEL_VERSION, Model, ModelError, ModelFile, ModelFileError, Provenance};
+pub use model::{
+    MODEL_FORMAT, MODEL_VERSION, Model, ModelError, ModelFile, ModelFileError, Provenance,
+};
 pub use pca::{ComponentRule, Pca, Scaler};
 pub use policy::{
-    Decision, HeuristicPolicy, LearnedPolicy, Policy, RandomPolicy, ReplacementRule, HEURISTIC_SEQUENCE,
-    next_best_step, replacement_step,
+    Decision, HEURISTIC_SEQUENCE, HeuristicPolicy, LearnedPolicy, Policy, RandomPolicy,
+    ReplacementRule, next_best_step, replacement_step,
 };
-pub use softmax::Softmax;
+pub use softmax::{Softmax, SoftmaxParams};
 pub use spec::{PolicyError, PolicySpec, policy_from_spec};
-pub use train::{CvReport, FoldReport, TrainError, TrainParams, TrainingSample, cross_validate, train};
+pub use train::{
+    CvReport, FoldReport, TrainError, TrainParams, TrainingSample, cross_validate, train,
+};
 pub use vantage_core::Direction;
 
 /// Length of the policy state: 25 object features, 25 unexplored-region features,

@@ -1,1 +1,100 @@
-//! ROS 2 glue: ros2-client nodes, --ros-args, parameters and the transport trait.
+//! ROS 2 glue for the Vantage node binaries, over ros2-client (Jazzy, RustDDS).
+//!
+//! A node binary does:
+//!
+//! ```no_run
+//! # #[derive(Clone, Default, serde::Serialize, serde::Deserialize)]
+//! # #[serde(deny_unknown_fields, default)]
+//! # struct Params { rate_hz: f64 }
+//! # async fn run() -> anyhow::Result<()> {
+//! use vantage_msgs::sensor_msgs::PointCloud2;
+//! use vantage_ros::{NodeHandle, RosArgs, qos, shutdown_signal};
+//! let (_rest, args) = RosArgs::from_env()?;
+//! let mut node = NodeHandle::<Params>::new("camera_sim", &args)?;
+//! let points = node.publisher::<PointCloud2>("/camera/depth/points", qos::sensor_data())?;
+//! node.logger().info(&format!("rate {} Hz", node.params().rate_hz));
+//! tokio::select! {
+//!     _ = shutdown_signal() => {}
+//!     // _ = work(&node, &points) => {}
+//! }
+//! # drop(points); Ok(()) }
+//! ```
+//!
+//! - [`RosArgs`]: `--ros-args` parsing (`--params-file`, `-p`, `-r` incl. `__ns`/`__node`,
+//!   `--log-level`; `--enclave` ignored with a warning).
+//! - [`load_params`]: typed parameters from ROS 2 params files and `-p`.
+//! - [`NodeHandle`]: context from `ROS_DOMAIN_ID` / `ROS_AUTOMATIC_DISCOVERY_RANGE`,
+//!   node with name/namespace, `/rosout`, parameter services over the typed parameters,
+//!   remapped names, typed publishers/subscriptions/servers/clients.
+//! - [`qos`]: the presets of the graph contract.
+//! - [`seam`]: `Publish`/`Clock` traits so node logic is tested without DDS.
+
+pub mod args;
+pub mod context;
+pub mod names;
+pub mod node;
+pub mod params;
+pub mod qos;
+pub mod seam;
+pub mod shutdown;
+
+use std::time::Duration;
+
+pub use args::{ArgsError, LogLevel, ParamOverride, Remap, RosArgs};
+pub use context::{DdsSettings, DiscoveryRange};
+pub use names::NameError;
+pub use node::{Logger, NodeHandle};
+pub use params::{NoParams, NodeParams, ParamsError, load_params};
+pub use shutdown::{Signal, shutdown_signal};
+
+/// Re-export of the ros2-client version in use, so binaries need no direct dependency.
+pub use ros2_client;
+
+/// What can go wrong setting up or using a node.
+#[derive(Debug, thiserror::Error)]
+pub enum RosError {
+    /// Bad command line.
+    #[error(transparent)]
+    Args(#[from] ArgsError),
+    /// Bad parameters.
+    #[error(transparent)]
+    Params(#[from] ParamsError),
+    /// Bad topic, service or node name.
+    #[error(transparent)]
+    Name(#[from] NameError),
+    /// A ROS environment variable with an invalid value.
+    #[error("{var}={value:?}: {reason}")]
+    Env {
+        /// The variable.
+        var: &'static str,
+        /// Its value.
+        value: String,
+        /// What is expected.
+        reason: &'static str,
+    },
+    /// RustDDS / ros2-client refused to create something.
+    #[error("cannot {what}: {message}")]
+    Dds {
+        /// What was being created.
+        what: &'static str,
+        /// The error.
+        message: String,
+    },
+    /// A service call failed.
+    #[error("service call failed: {message}")]
+    Service {
+        /// The error.
+        message: String,
+    },
+    /// Something did not happen in time.
+    #[error("{what} timed out after {after:?}")]
+    Timeout {
+        /// What was awaited.
+        what: &'static str,
+        /// The timeout.
+        after: Duration,
+    },
+    /// `NodeHandle` was created outside a tokio runtime.
+    #[error("NodeHandle must be created inside a tokio runtime")]
+    NoRuntime,
+}

@@ -61,7 +61,9 @@ pub enum RobotError {
         reached: String,
     },
     /// The world -> camera chain has an unsupported joint type.
-    #[error("joint {joint:?} on the camera chain is {kind}; only revolute, continuous and fixed are supported")]
+    #[error(
+        "joint {joint:?} on the camera chain is {kind}; only revolute, continuous and fixed are supported"
+    )]
     UnsupportedChainJoint {
         /// The joint.
         joint: String,
@@ -104,7 +106,9 @@ pub enum RobotError {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IkError {
     /// No restart converged; the errors are those of the best attempt.
-    #[error("camera pose unreachable: best position error {position_error:.3e} m, orientation error {orientation_error:.3e} rad")]
+    #[error(
+        "camera pose unreachable: best position error {position_error:.3e} m, orientation error {orientation_error:.3e} rad"
+    )]
     Unreachable {
         /// Best position error reached, m.
         position_error: f64,
@@ -154,7 +158,6 @@ enum Motion {
 
 #[derive(Debug, Clone)]
 struct TreeJoint {
-    name: String,
     parent: usize,
     child: usize,
     origin: Isometry3<f64>,
@@ -239,14 +242,17 @@ impl Robot {
                     problem: format!("link {name:?} is not declared"),
                 })
         };
-        let world = links
-            .iter()
-            .position(|l| l == WORLD_FRAME)
-            .ok_or_else(|| RobotError::MissingFrame { frame: WORLD_FRAME.into() })?;
+        let world = links.iter().position(|l| l == WORLD_FRAME).ok_or_else(|| {
+            RobotError::MissingFrame {
+                frame: WORLD_FRAME.into(),
+            }
+        })?;
         let camera = links
             .iter()
             .position(|l| l == CAMERA_FRAME)
-            .ok_or_else(|| RobotError::MissingFrame { frame: CAMERA_FRAME.into() })?;
+            .ok_or_else(|| RobotError::MissingFrame {
+                frame: CAMERA_FRAME.into(),
+            })?;
 
         // parent_joint[link] = index into urdf.joints of the joint whose child it is.
         let mut parent_joint: Vec<Option<usize>> = vec![None; links.len()];
@@ -295,12 +301,13 @@ impl Robot {
             match joint.joint_type {
                 urdf_rs::JointType::Fixed => {}
                 urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
-                    let axis = Unit::try_new(Vector3::from(joint.axis.xyz.0), 1e-9).ok_or_else(
-                        || RobotError::BadJoint {
-                            joint: joint.name.clone(),
-                            problem: "zero joint axis".into(),
-                        },
-                    )?;
+                    let axis =
+                        Unit::try_new(Vector3::from(joint.axis.xyz.0), 1e-9).ok_or_else(|| {
+                            RobotError::BadJoint {
+                                joint: joint.name.clone(),
+                                problem: "zero joint axis".into(),
+                            }
+                        })?;
                     chain.push(ChainJoint { origin: acc, axis });
                     chain_names.push(joint.name.clone());
                     chain_limits.push(limits_of(joint));
@@ -315,10 +322,12 @@ impl Robot {
             }
         }
         let found = chain.len();
-        let chain: [ChainJoint; DOF] =
-            chain.try_into().map_err(|_| RobotError::ChainDof { found })?;
-        let chain_limits: [JointLimits; DOF] =
-            chain_limits.try_into().map_err(|_| RobotError::ChainDof { found })?;
+        let chain: [ChainJoint; DOF] = chain
+            .try_into()
+            .map_err(|_| RobotError::ChainDof { found })?;
+        let chain_limits: [JointLimits; DOF] = chain_limits
+            .try_into()
+            .map_err(|_| RobotError::ChainDof { found })?;
 
         // The whole tree in topological order (BFS from world; links not under world
         // are left out of FK and TF, as robot_state_publisher would for a second root).
@@ -330,13 +339,24 @@ impl Robot {
                 if ends[j].0 != parent {
                     continue;
                 }
-                let axis = Unit::try_new(Vector3::from(joint.axis.xyz.0), 1e-9)
-                    .unwrap_or(Vector3::z_axis());
+                let axis = match Unit::try_new(Vector3::from(joint.axis.xyz.0), 1e-9) {
+                    Some(axis) => axis,
+                    None if joint.joint_type == urdf_rs::JointType::Fixed => Vector3::z_axis(),
+                    None => {
+                        return Err(RobotError::BadJoint {
+                            joint: joint.name.clone(),
+                            problem: "zero joint axis".into(),
+                        });
+                    }
+                };
                 let limits = limits_of(joint);
                 let motion = match joint.joint_type {
                     urdf_rs::JointType::Fixed => Motion::Fixed,
                     _ if path.contains(&j) => Motion::Chain(
-                        chain_names.iter().position(|n| *n == joint.name).unwrap_or(0),
+                        chain_names
+                            .iter()
+                            .position(|n| *n == joint.name)
+                            .unwrap_or(0),
                     ),
                     urdf_rs::JointType::Prismatic => {
                         finger_max = finger_max.min(limits.upper);
@@ -345,7 +365,6 @@ impl Robot {
                     _ => Motion::OffChainRevolute,
                 };
                 tree.push(TreeJoint {
-                    name: joint.name.clone(),
                     parent: ends[j].0,
                     child: ends[j].1,
                     origin: pose_of(&joint.origin),
@@ -356,7 +375,11 @@ impl Robot {
                 frontier.push(ends[j].1);
             }
         }
-        let finger_max = if finger_max.is_finite() { finger_max.max(0.0) } else { 0.0 };
+        let finger_max = if finger_max.is_finite() {
+            finger_max.max(0.0)
+        } else {
+            0.0
+        };
         Ok(Robot {
             links,
             tree,
@@ -409,7 +432,10 @@ impl Robot {
 
     fn check(&self, joints: &[f64]) -> Result<(), RobotError> {
         if joints.len() != DOF {
-            return Err(RobotError::WrongJointCount { expected: DOF, got: joints.len() });
+            return Err(RobotError::WrongJointCount {
+                expected: DOF,
+                got: joints.len(),
+            });
         }
         if let Some((index, &value)) = joints.iter().enumerate().find(|(_, q)| !q.is_finite()) {
             return Err(RobotError::NonFiniteJoint { index, value });
@@ -421,13 +447,16 @@ impl Robot {
         match joint.motion {
             Motion::Fixed => Isometry3::identity(),
             Motion::Chain(i) => rotation(&joint.axis, joints[i]),
-            Motion::OffChainRevolute => {
-                rotation(&joint.axis, 0.0_f64.clamp(joint.limits.lower, joint.limits.upper))
-            }
+            Motion::OffChainRevolute => rotation(
+                &joint.axis,
+                0.0_f64.clamp(joint.limits.lower, joint.limits.upper),
+            ),
             Motion::Finger => Isometry3::from_parts(
                 Translation3::from(
                     joint.axis.into_inner()
-                        * self.finger_travel.clamp(joint.limits.lower, joint.limits.upper),
+                        * self
+                            .finger_travel
+                            .clamp(joint.limits.lower, joint.limits.upper),
                 ),
                 UnitQuaternion::identity(),
             ),
@@ -454,7 +483,11 @@ impl Robot {
     pub fn link_poses(&self, joints: &[f64]) -> Result<Vec<(String, Pose)>, RobotError> {
         self.check(joints)?;
         let mut poses: Vec<Option<Pose>> = vec![None; self.links.len()];
-        let world = self.links.iter().position(|l| l == WORLD_FRAME).unwrap_or(0);
+        let world = self
+            .links
+            .iter()
+            .position(|l| l == WORLD_FRAME)
+            .unwrap_or(0);
         poses[world] = Some(Pose::identity());
         let mut out = vec![(WORLD_FRAME.to_string(), Pose::identity())];
         for j in &self.tree {
@@ -531,11 +564,15 @@ impl Robot {
     /// assert!((reached.translation.vector - target.translation.vector).norm() < 1e-5);
     /// ```
     pub fn solve_camera_ik(&self, target: &Pose, seed: &[f64]) -> Result<Vec<f64>, IkError> {
-        self.check(seed).map_err(|e| IkError::BadInput { reason: e.to_string() })?;
+        self.check(seed).map_err(|e| IkError::BadInput {
+            reason: e.to_string(),
+        })?;
         let t = target.translation.vector;
         let r = target.rotation.coords;
         if !(t.iter().all(|v| v.is_finite()) && r.iter().all(|v| v.is_finite())) {
-            return Err(IkError::BadInput { reason: "target pose is not finite".into() });
+            return Err(IkError::BadInput {
+                reason: "target pose is not finite".into(),
+            });
         }
         let mut q0 = [0.0; DOF];
         for (q, (s, l)) in q0.iter_mut().zip(seed.iter().zip(&self.chain_limits)) {
@@ -543,7 +580,11 @@ impl Robot {
         }
         let mut best = (f64::INFINITY, f64::INFINITY);
         for attempt in 0..=ALT_SEEDS.len() {
-            let start = if attempt == 0 { q0 } else { self.alternative_seed(target, attempt - 1) };
+            let start = if attempt == 0 {
+                q0
+            } else {
+                self.alternative_seed(target, attempt - 1)
+            };
             match self.lm(target, start) {
                 Ok(q) => return Ok(q.to_vec()),
                 Err((p, o)) => {
@@ -553,7 +594,10 @@ impl Robot {
                 }
             }
         }
-        Err(IkError::Unreachable { position_error: best.0, orientation_error: best.1 })
+        Err(IkError::Unreachable {
+            position_error: best.0,
+            orientation_error: best.1,
+        })
     }
 
     /// Fixed alternative seed `k`: a configuration of [`ALT_SEEDS`] with the shoulder pan
@@ -634,14 +678,17 @@ const IK_MAX_STEP: f64 = 0.5;
 
 /// Alternative IK seeds (pan is added to the target's bearing): elbow up / down, wrist
 /// flipped, camera looking down and sideways.
-const ALT_SEEDS: [[f64; DOF]; 6] = [
-    [0.0, -1.9, 1.9, -1.57, -1.57, 0.0],
-    [0.0, -1.0, 1.2, -1.8, -1.57, 0.0],
-    [0.0, -2.4, 1.2, 0.0, -1.57, 0.0],
-    [0.0, -1.9, 1.9, -1.57, 1.57, 0.0],
-    [0.0, -0.6, -1.6, -1.0, -1.57, 0.0],
-    [0.0, -1.3, 2.2, -2.5, -1.57, 3.14],
-];
+const ALT_SEEDS: [[f64; DOF]; 6] = {
+    use std::f64::consts::{FRAC_PI_2 as H, PI};
+    [
+        [0.0, -1.9, 1.9, -H, -H, 0.0],
+        [0.0, -1.0, 1.2, -1.8, -H, 0.0],
+        [0.0, -2.4, 1.2, 0.0, -H, 0.0],
+        [0.0, -1.9, 1.9, -H, H, 0.0],
+        [0.0, -0.6, -1.6, -1.0, -H, 0.0],
+        [0.0, -1.3, 2.2, -2.5, -H, PI],
+    ]
+};
 
 fn wrap_into(q: f64, l: &JointLimits) -> f64 {
     use std::f64::consts::TAU;
@@ -656,15 +703,22 @@ fn wrap_into(q: f64, l: &JointLimits) -> f64 {
 }
 
 fn rotation(axis: &Unit<Vector3<f64>>, angle: f64) -> Isometry3<f64> {
-    Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(axis, angle))
+    Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_axis_angle(axis, angle),
+    )
 }
 
 fn limits_of(joint: &urdf_rs::Joint) -> JointLimits {
     match joint.joint_type {
-        urdf_rs::JointType::Continuous => {
-            JointLimits { lower: f64::NEG_INFINITY, upper: f64::INFINITY }
-        }
-        _ => JointLimits { lower: joint.limit.lower, upper: joint.limit.upper },
+        urdf_rs::JointType::Continuous => JointLimits {
+            lower: f64::NEG_INFINITY,
+            upper: f64::INFINITY,
+        },
+        _ => JointLimits {
+            lower: joint.limit.lower,
+            upper: joint.limit.upper,
+        },
     }
 }
 
@@ -682,9 +736,8 @@ mod tests {
 
     #[test]
     fn fk_matches_ur5e_dh_reach() {
-        // At all-zero joints the UR5e is stretched out horizontally: the flange is at
-        // a2 + a3 along base x (UR base_link faces -x of base_link_inertia), height
-        // d1 - d5, offset d4 + d6... check flange height and horizontal reach.
+        // At all-zero joints the UR5e is stretched out horizontally: relative to
+        // base_link the flange is a2 + a3 out along x, d1 - d5 up and d4 + d6 sideways.
         let r = Robot::default_arm();
         let poses = r.link_poses(&[0.0; DOF]).unwrap();
         let tool0 = poses.iter().find(|(n, _)| n == "tool0").unwrap().1;
@@ -740,7 +793,10 @@ mod tests {
             - get("gripper_finger_right").translation.vector)
             .norm();
         assert!((gap - 0.05).abs() < 1e-12, "{gap}");
-        assert!(matches!(r.set_gripper_opening(0.2), Err(RobotError::BadOpening { .. })));
+        assert!(matches!(
+            r.set_gripper_opening(0.2),
+            Err(RobotError::BadOpening { .. })
+        ));
     }
 
     #[test]
@@ -748,7 +804,10 @@ mod tests {
         let r = Robot::default_arm();
         assert!(matches!(
             r.camera_pose(&[0.0; 5]),
-            Err(RobotError::WrongJointCount { expected: 6, got: 5 })
+            Err(RobotError::WrongJointCount {
+                expected: 6,
+                got: 5
+            })
         ));
         assert!(matches!(
             r.link_poses(&[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0]),
@@ -772,11 +831,14 @@ mod tests {
             Err(RobotError::MissingFrame { frame }) if frame == CAMERA_FRAME
         ));
         // Detach the arm from the world: the camera chain ends at base_link.
-        let detached =
-            DEFAULT_URDF.replace("<parent link=\"world\"/>\n    <child link=\"base_link\"/>",
-                "<parent link=\"table\"/>\n    <child link=\"world_mount\"/>");
-        let detached = detached.replace("<link name=\"base_link\"/>",
-            "<link name=\"base_link\"/><link name=\"world_mount\"/>");
+        let detached = DEFAULT_URDF.replace(
+            "<parent link=\"world\"/>\n    <child link=\"base_link\"/>",
+            "<parent link=\"table\"/>\n    <child link=\"world_mount\"/>",
+        );
+        let detached = detached.replace(
+            "<link name=\"base_link\"/>",
+            "<link name=\"base_link\"/><link name=\"world_mount\"/>",
+        );
         assert!(matches!(
             Robot::from_urdf_str(&detached),
             Err(RobotError::ChainNotConnected { reached, .. }) if reached == "base_link"

@@ -66,7 +66,11 @@ pub struct Viewsphere {
 impl Default for Viewsphere {
     /// Radius 0.40 m, max polar 85 degrees, centred at the world origin.
     fn default() -> Self {
-        Self { centre: Point3::origin(), radius: 0.40, max_polar: 85f64.to_radians() }
+        Self {
+            centre: Point3::origin(),
+            radius: 0.40,
+            max_polar: 85f64.to_radians(),
+        }
     }
 }
 
@@ -94,7 +98,10 @@ pub enum WorkspaceViolation {
 impl Viewsphere {
     /// A sphere of the default radius and limit around `centre`.
     pub fn around(centre: Point3<f64>) -> Self {
-        Self { centre, ..Self::default() }
+        Self {
+            centre,
+            ..Self::default()
+        }
     }
 
     /// world <- camera optical frame at `vp`: at `centre + radius * vp.direction()`,
@@ -163,7 +170,7 @@ impl Viewsphere {
 /// use vantage_sim::{reach, Robot, Viewpoint, Viewsphere};
 /// let robot = Robot::default_arm();
 /// let sphere = Viewsphere::around(nalgebra::Point3::new(0.0, 0.0, 0.08));
-/// let q = reach(&robot, &sphere, Viewpoint::new(3.14, 0.6), &robot.home()).unwrap();
+/// let q = reach(&robot, &sphere, Viewpoint::new(std::f64::consts::PI, 0.6), &robot.home()).unwrap();
 /// assert_eq!(q.len(), 6);
 /// assert!(reach(&robot, &sphere, Viewpoint::new(0.0, 1.6), &q).is_err());
 /// ```
@@ -174,11 +181,17 @@ pub fn reach(
     seed: &[f64],
 ) -> Result<Vec<f64>, WorkspaceViolation> {
     if !sphere.within_limits(vp) {
-        return Err(WorkspaceViolation::BelowPolarLimit { polar: vp.polar, max: sphere.max_polar });
+        return Err(WorkspaceViolation::BelowPolarLimit {
+            polar: vp.polar,
+            max: sphere.max_polar,
+        });
     }
     robot
         .solve_camera_ik(&sphere.camera_pose(vp), seed)
-        .map_err(|source| WorkspaceViolation::Unreachable { viewpoint: vp, source })
+        .map_err(|source| WorkspaceViolation::Unreachable {
+            viewpoint: vp,
+            source,
+        })
 }
 
 #[cfg(test)]
@@ -186,13 +199,14 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+    use std::f64::consts::TAU;
 
     #[test]
     fn camera_pose_is_on_the_sphere_with_image_up_to_the_pole() {
         let s = Viewsphere::around(Point3::new(0.1, -0.05, 0.07));
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         for _ in 0..100 {
-            let vp = Viewpoint::new(rng.random_range(0.0..6.28), rng.random_range(0.05..1.48));
+            let vp = Viewpoint::new(rng.random_range(0.0..TAU), rng.random_range(0.05..1.48));
             let p = s.camera_pose(vp);
             let to_c = s.centre - Point3::from(p.translation.vector);
             assert!((to_c.norm() - s.radius).abs() < 1e-12, "{vp:?}");
@@ -209,19 +223,28 @@ mod tests {
         let step = 0.15;
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         for _ in 0..50 {
-            let vp = Viewpoint::new(rng.random_range(0.0..6.28), rng.random_range(0.3..1.3));
+            let vp = Viewpoint::new(rng.random_range(0.0..TAU), rng.random_range(0.3..1.3));
             let old = s.camera_pose(vp);
             let n = s.step(vp, Direction::N, step);
-            assert!((n.polar - (vp.polar - step)).abs() < 1e-9, "{vp:?} -> {n:?}");
+            assert!(
+                (n.polar - (vp.polar - step)).abs() < 1e-9,
+                "{vp:?} -> {n:?}"
+            );
             let south = s.step(vp, Direction::S, step);
             assert!((south.polar - (vp.polar + step)).abs() < 1e-9, "{vp:?}");
             for (d, sign) in [(Direction::E, 1.0), (Direction::W, -1.0)] {
                 let new = s.camera_pose(s.step(vp, d, step));
                 let moved = new.translation.vector - old.translation.vector;
                 let x_cam = old.rotation * Vector3::x();
-                assert!(sign * moved.dot(&x_cam) > 0.9 * step * s.radius, "{vp:?} {d}");
+                assert!(
+                    sign * moved.dot(&x_cam) > 0.9 * step * s.radius,
+                    "{vp:?} {d}"
+                );
                 // Each step is a rotation of exactly `step` about the centre.
-                assert!((s.step(vp, d, step).angle_to(&vp) - step).abs() < 1e-9, "{vp:?} {d}");
+                assert!(
+                    (s.step(vp, d, step).angle_to(&vp) - step).abs() < 1e-9,
+                    "{vp:?} {d}"
+                );
             }
         }
     }
@@ -233,5 +256,56 @@ mod tests {
         assert!(!s.within_limits(Viewpoint::new(0.0, 1.5)));
         let (da, _) = Viewpoint::new(6.2, 0.5).relative_to(&Viewpoint::new(0.1, 0.5));
         assert!(da < 0.0 && da > -0.2, "{da}");
+    }
+}
+
+#[cfg(test)]
+mod ik_tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use std::f64::consts::TAU;
+
+    #[test]
+    fn fk_ik_round_trip_on_random_viewpoints() {
+        let robot = Robot::default_arm();
+        let mut rng = ChaCha8Rng::seed_from_u64(99);
+        let (mut ok, mut total) = (0, 0);
+        let mut time = std::time::Duration::ZERO;
+        for _ in 0..400 {
+            let centre = Point3::new(
+                rng.random_range(-0.05..0.05),
+                rng.random_range(-0.05..0.05),
+                0.08,
+            );
+            let sphere = Viewsphere::around(centre);
+            let vp = Viewpoint::new(rng.random_range(0.0..TAU), rng.random_range(0.0..1.48));
+            total += 1;
+            let t0 = std::time::Instant::now();
+            let r = reach(&robot, &sphere, vp, &robot.home());
+            time += t0.elapsed();
+            if let Ok(q) = r {
+                ok += 1;
+                let got = robot.camera_pose(&q).unwrap();
+                let want = sphere.camera_pose(vp);
+                let dp = (got.translation.vector - want.translation.vector).norm();
+                let dr = got.rotation.angle_to(&want.rotation);
+                assert!(
+                    dp < 1e-4 && dr < 1e-3,
+                    "centre {centre} {vp:?}: q {q:?} errors {dp} {dr}"
+                );
+                for (qi, l) in q.iter().zip(robot.joint_limits()) {
+                    assert!((l.lower..=l.upper).contains(qi), "{vp:?}: {q:?}");
+                }
+            } else {
+                eprintln!(
+                    "unreachable az {:.0} polar {:.0}",
+                    vp.azimuth.to_degrees(),
+                    vp.polar.to_degrees()
+                );
+            }
+        }
+        eprintln!("reachable {ok}/{total}, mean {:?}", time / total);
+        assert!(ok > total / 2, "{ok}/{total}");
     }
 }

@@ -1,0 +1,325 @@
+use std::ops::ControlFlow;
+
+use nalgebra::{Isometry3, Vector3};
+use serde::{Deserialize, Serialize};
+use vantage_core::{Cloud, Point, Pose};
+
+use crate::gripper::{Gripper, approach_directions, tcp_pose};
+use crate::pairs::{ScoredPair, score_unit_pairs};
+use crate::surface::{Grid, bounds, estimate_normals, principal_axis, voxel_downsample};
+use crate::{GraspParams, ParamsError};
+
+/// A parallel-jaw grasp of two contacts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Grasp {
+    /// world <- TCP (the TCP frame is described on [`GripperGeometry`](crate::GripperGeometry)).
+    pub pose: Pose,
+    /// The contacts `a`, `b` (downsampled object points); the closing axis runs `a -> b`.
+    pub contacts: [Point; 2],
+    /// Unit surface normals at the contacts, oriented away from the object's centroid.
+    pub normals: [Vector3<f32>; 2],
+    /// Unit approach direction in the world (the TCP `z` axis, pointing into the object).
+    pub approach: Vector3<f32>,
+    /// Distance between the contacts.
+    pub width: f32,
+    /// Antipodal quality of the contacts in degrees (see [`pair_quality`](crate::pair_quality)).
+    pub quality: f32,
+}
+
+/// Why [`synthesize`] found no grasp.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FailReason {
+    /// Fewer usable contact points (flat enough, with a large enough patch) than a pair needs.
+    #[error("{points} usable contact points, a pair needs {needed}")]
+    TooFewPoints {
+        /// Usable contact points found.
+        points: usize,
+        /// Points a pair needs.
+        needed: usize,
+    },
+    /// No two usable points are a graspable distance apart.
+    #[error("no pair of {usable} usable points is between {min_width} and {max_width} m apart")]
+    NoPairInWidthRange {
+        /// Usable contact points.
+        usable: usize,
+        /// Smallest width considered.
+        min_width: f32,
+        /// Largest width considered.
+        max_width: f32,
+    },
+    /// Pairs were scored but none reaches the quality threshold.
+    #[error("best pair quality {best_quality:.1} deg is below the threshold {threshold:.1} deg")]
+    NoPairAboveThreshold {
+        /// Quality of the best pair, degrees.
+        best_quality: f32,
+        /// The threshold, degrees.
+        threshold: f32,
+    },
+    /// Every pose of every checked pair collides (or goes below the table).
+    #[error("all approaches of the {checked} best pairs collide")]
+    AllCandidatesCollide {
+        /// Pairs checked.
+        checked: usize,
+    },
+}
+
+/// What [`synthesize`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspOutcome {
+    /// A collision-free grasp at or above the quality threshold was found.
+    pub success: bool,
+    /// On success the grasp. On [`FailReason::NoPairAboveThreshold`] the best pair,
+    /// posed with its first approach direction and *not* collision-checked, so that
+    /// its quality can be shown (it is below the threshold). Otherwise `None`.
+    pub grasp: Option<Grasp>,
+    /// Why there is no grasp; `None` on success.
+    pub reason: Option<FailReason>,
+    /// Pairs of usable points within the width range that were scored.
+    pub pairs_scored: usize,
+    /// Pairs checked for collision.
+    pub candidates_checked: usize,
+}
+
+/// Errors of [`synthesize`] (failing to find a grasp is not one: see [`GraspOutcome`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GraspError {
+    /// The parameters are unusable.
+    #[error("invalid grasp parameters: {0}")]
+    InvalidParams(#[from] ParamsError),
+    /// [`score_pairs`](crate::score_pairs) got a normal per point count that differs.
+    #[error("{points} points but {normals} normals")]
+    LengthMismatch {
+        /// Points given.
+        points: usize,
+        /// Normals given.
+        normals: usize,
+    },
+}
+
+/// The usable contact points of the downsampled object.
+struct Contacts {
+    points: Vec<Point>,
+    normals: Vec<Vector3<f32>>,
+}
+
+/// Finds the best collision-free antipodal grasp of `object`.
+///
+/// The method of the paper (force-moment balance, antipodal metric):
+/// 1. `object` is downsampled on a `voxel` grid; PCA of each point's `normal_k`
+///    nearest neighbours within `normal_radius` gives its normal and curvature. Points
+///    curving more than `max_curvature`, or with fewer than `min_patch_neighbours`
+///    neighbours (no flat patch for a finger pad), are not used as contacts.
+/// 2. Every pair of usable contacts between `min_width` and `opening - 2 *
+///    finger_clearance` apart (found with a uniform grid, not all pairs) is scored
+///    with [`pair_quality`](crate::pair_quality); the `max_candidates` best at or
+///    above `quality_threshold` are kept.
+/// 3. From the best pair down, the gripper (pads at `±(width / 2 + finger_clearance)`)
+///    is placed at `approach_samples` approach directions around the grasp axis and its
+///    boxes are checked against the downsampled object (the closing region between the
+///    pads holds no box, so the grasped part is never a collision), the `table` and the
+///    `unexplored` points: unseen space blocks a grasp like an obstacle, no missing
+///    shape is assumed. A pose with any box corner below the table plane `z = 0` is
+///    rejected too.
+/// 4. The first pair with a collision-free approach wins. Among its collision-free
+///    approaches, the one most perpendicular to the object's major (first principal)
+///    axis is chosen (ties go to the earlier sample; sample 0 is the one closest to
+///    straight down).
+///
+/// ```
+/// use vantage_core::{Cloud, Point};
+/// use vantage_grasp::{GraspParams, synthesize};
+/// // A 4 x 4 x 6 cm box standing on the table, sampled every 2 mm on all faces.
+/// let (s, n) = (0.002, [20, 20, 30]);
+/// let mut object = Vec::new();
+/// for i in 0..=n[0] { for j in 0..=n[1] { for k in 0..=n[2] {
+///     if i == 0 || i == n[0] || j == 0 || j == n[1] || k == 0 || k == n[2] {
+///         object.push(Point::new(i as f32 * s - 0.02, j as f32 * s - 0.02, k as f32 * s));
+///     }
+/// }}}
+/// let table: Vec<Point> = (0..100).flat_map(|i| (0..100).map(move |j|
+///     Point::new(i as f32 * 0.004 - 0.2, j as f32 * 0.004 - 0.2, 0.0))).collect();
+/// let outcome = synthesize(
+///     &Cloud { points: object },
+///     &Cloud { points: table },
+///     &Cloud::new(),
+///     &GraspParams::default(),
+/// ).unwrap();
+/// assert!(outcome.success, "{:?}", outcome.reason);
+/// let grasp = outcome.grasp.unwrap();
+/// assert!(grasp.quality >= 150.0 && (grasp.width - 0.04).abs() < 0.01);
+/// ```
+pub fn synthesize(
+    object: &Cloud,
+    table: &Cloud,
+    unexplored: &Cloud,
+    params: &GraspParams,
+) -> Result<GraspOutcome, GraspError> {
+    params.validate()?;
+    let object_points = voxel_downsample(&object.points, params.voxel);
+    let contacts = usable_contacts(&object_points, params);
+    let fail = |reason, grasp, pairs_scored, candidates_checked| GraspOutcome {
+        success: false,
+        grasp,
+        reason: Some(reason),
+        pairs_scored,
+        candidates_checked,
+    };
+    const NEEDED: usize = 2;
+    if contacts.points.len() < NEEDED {
+        let reason = FailReason::TooFewPoints {
+            points: contacts.points.len(),
+            needed: NEEDED,
+        };
+        return Ok(fail(reason, None, 0, 0));
+    }
+    let scores = score_unit_pairs(&contacts.points, &contacts.normals, params);
+    let pairs_scored = scores.pairs_scored;
+    let Some(best) = scores.best_overall else {
+        let reason = FailReason::NoPairInWidthRange {
+            usable: contacts.points.len(),
+            min_width: params.min_width,
+            max_width: params.max_width(),
+        };
+        return Ok(fail(reason, None, pairs_scored, 0));
+    };
+    if scores.best.is_empty() {
+        let (a, b) = (contacts.points[best.a], contacts.points[best.b]);
+        let approach = approach_directions(&a, &b, 1)
+            .next()
+            .unwrap_or_else(|| -Vector3::z());
+        let grasp = make_grasp(&contacts, &best, &approach);
+        let reason = FailReason::NoPairAboveThreshold {
+            best_quality: best.quality,
+            threshold: params.quality_threshold,
+        };
+        return Ok(fail(reason, Some(grasp), pairs_scored, 0));
+    }
+
+    let obstacles = Obstacles::new(&object_points, &table.points, &unexplored.points, params);
+    let major = principal_axis(&object_points).map(|v| v.cast::<f64>());
+    let mut checked = 0;
+    for pair in &scores.best {
+        checked += 1;
+        let (a, b) = (contacts.points[pair.a], contacts.points[pair.b]);
+        let width = (b - a).norm();
+        let gripper = Gripper::new(&params.gripper, width + 2.0 * params.finger_clearance);
+        let mut chosen: Option<(f64, Vector3<f64>)> = None;
+        for approach in approach_directions(&a, &b, params.approach_samples) {
+            let alignment = major.map_or(0.0, |m| m.dot(&approach).abs());
+            if chosen.is_some_and(|(best, _)| alignment >= best - 1e-6) {
+                continue;
+            }
+            let pose = tcp_pose(&a, &b, &approach);
+            if !obstacles.blocks(&gripper, &pose) {
+                chosen = Some((alignment, approach));
+            }
+        }
+        if let Some((_, approach)) = chosen {
+            let grasp = make_grasp(&contacts, pair, &approach);
+            return Ok(GraspOutcome {
+                success: true,
+                grasp: Some(grasp),
+                reason: None,
+                pairs_scored,
+                candidates_checked: checked,
+            });
+        }
+    }
+    Ok(fail(
+        FailReason::AllCandidatesCollide { checked },
+        None,
+        pairs_scored,
+        checked,
+    ))
+}
+
+fn make_grasp(contacts: &Contacts, pair: &ScoredPair, approach: &Vector3<f64>) -> Grasp {
+    let (i, j) = (pair.a, pair.b);
+    let (a, b) = (contacts.points[i], contacts.points[j]);
+    Grasp {
+        pose: tcp_pose(&a, &b, approach),
+        contacts: [a, b],
+        normals: [contacts.normals[i], contacts.normals[j]],
+        approach: approach.cast::<f32>(),
+        width: (b - a).norm(),
+        quality: pair.quality,
+    }
+}
+
+/// The downsampled points that can take a finger pad, with their normals.
+fn usable_contacts(points: &[Point], params: &GraspParams) -> Contacts {
+    let surface = estimate_normals(points, params.normal_k, params.normal_radius);
+    let mut contacts = Contacts {
+        points: Vec::new(),
+        normals: Vec::new(),
+    };
+    for (p, s) in points.iter().zip(surface) {
+        if let Some(s) = s
+            && s.curvature <= params.max_curvature
+            && s.neighbours >= params.min_patch_neighbours
+        {
+            contacts.points.push(*p);
+            contacts.normals.push(s.normal);
+        }
+    }
+    contacts
+}
+
+/// Every point a gripper must not touch, in one grid.
+struct Obstacles {
+    grid: Grid,
+}
+
+impl Obstacles {
+    /// Collects the points that a gripper holding the object could reach: those within
+    /// the gripper's radius (around any TCP, i.e. any contact midpoint) of the object's
+    /// bounds.
+    fn new(object: &[Point], table: &[Point], unexplored: &[Point], params: &GraspParams) -> Self {
+        let gripper = Gripper::new(&params.gripper, params.opening);
+        let radius = gripper
+            .local_corners()
+            .map(|c| c.coords.norm())
+            .fold(0.0f32, f32::max);
+        let (lo, hi) = bounds(object).unwrap_or((Point::origin(), Point::origin()));
+        let margin = Vector3::repeat(radius);
+        let (lo, hi) = (lo - margin, hi + margin);
+        let inside = |p: &&Point| (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k]);
+        let points: Vec<Point> = object
+            .iter()
+            .chain(table)
+            .chain(unexplored)
+            .filter(inside)
+            .copied()
+            .collect();
+        // About 2 cm cells: a gripper's bounds then cover ~10^3 cells.
+        Self {
+            grid: Grid::build(&points, 0.02),
+        }
+    }
+
+    /// Whether the gripper at `world_from_tcp` touches a point or dips below `z = 0`.
+    fn blocks(&self, gripper: &Gripper, world_from_tcp: &Pose) -> bool {
+        let world_from_tcp: Isometry3<f32> = world_from_tcp.cast();
+        let mut lo = Point::from(Vector3::repeat(f32::MAX));
+        let mut hi = Point::from(Vector3::repeat(f32::MIN));
+        for c in gripper.local_corners() {
+            let w = world_from_tcp * c;
+            lo = lo.inf(&w);
+            hi = hi.sup(&w);
+        }
+        if lo.z < 0.0 {
+            return true;
+        }
+        let tcp_from_world = world_from_tcp.inverse();
+        self.grid
+            .visit(&lo, &hi, |_, p| {
+                let in_bounds = (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k]);
+                if in_bounds && gripper.contains_local_point(&(tcp_from_world * p)) {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            })
+            .is_break()
+    }
+}

@@ -1,0 +1,441 @@
+//! A uniform-grid neighbour index and PCA normal estimation.
+
+use nalgebra::Vector3;
+use vantage_core::Point;
+
+use crate::eigen::smallest_eigen;
+use crate::error::{PerceptionError, finite_points, positive};
+
+/// The grid holds at most this many cells per point (plus [`MIN_CELL_LIMIT`]); a finer
+/// requested cell over a sparse, wide cloud is coarsened by doubling until it fits.
+const CELLS_PER_POINT: u128 = 8;
+/// Cell budget of tiny clouds.
+const MIN_CELL_LIMIT: u128 = 4096;
+
+/// A uniform grid over a point set for fixed-radius neighbour queries.
+///
+/// Points are bucketed by a counting sort into cells of edge [`PointGrid::cell`]
+/// (the requested edge, or a power-of-two multiple of it for clouds that are sparse
+/// over a wide extent), stored cell by cell in one flat array. A query visits the
+/// cells overlapping the query ball's bounding box; with `cell` equal to the query
+/// radius that is 27 cells.
+#[derive(Debug, Clone)]
+pub struct PointGrid {
+    cell: f32,
+    inv_cell: f32,
+    origin: Point,
+    dims: [usize; 3],
+    /// `starts[c]..starts[c + 1]` are cell `c`'s entries of `sorted` / `ids`.
+    starts: Vec<u32>,
+    sorted: Vec<Point>,
+    ids: Vec<u32>,
+}
+
+impl PointGrid {
+    /// Indexes `points` in cells of edge `cell` metres (use the query radius).
+    ///
+    /// # Errors
+    /// [`PerceptionError::InvalidParameter`] if `cell` is not positive and finite,
+    /// [`PerceptionError::NonFinitePoint`] for a NaN or infinite point and
+    /// [`PerceptionError::TooLarge`] beyond `u32::MAX` points.
+    ///
+    /// ```
+    /// use vantage_core::Point;
+    /// use vantage_perception::PointGrid;
+    /// let pts = [Point::new(0.0, 0.0, 0.0), Point::new(0.01, 0.0, 0.0), Point::new(0.5, 0.0, 0.0)];
+    /// let grid = PointGrid::new(&pts, 0.02).unwrap();
+    /// let mut found = Vec::new();
+    /// grid.for_each_within(&Point::new(0.0, 0.0, 0.0), 0.02, |i| found.push(i));
+    /// found.sort();
+    /// assert_eq!(found, [0, 1]);
+    /// ```
+    pub fn new(points: &[Point], cell: f32) -> Result<Self, PerceptionError> {
+        positive("cell", cell)?;
+        finite_points(points)?;
+        if points.len() >= u32::MAX as usize {
+            return Err(PerceptionError::TooLarge {
+                what: "point grid",
+                needed: points.len() as u128,
+                limit: u128::from(u32::MAX) - 1,
+            });
+        }
+        let (lo, hi) = match points.first() {
+            Some(&first) => points.iter().fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p))),
+            None => (Point::origin(), Point::origin()),
+        };
+        let limit = MIN_CELL_LIMIT + CELLS_PER_POINT * points.len() as u128;
+        let mut cell = cell;
+        let dims = loop {
+            let dims: [f64; 3] = std::array::from_fn(|a| (f64::from(hi[a] - lo[a]) / f64::from(cell)).floor() + 1.0);
+            let total = dims[0] * dims[1] * dims[2];
+            if total <= limit as f64 {
+                break dims.map(|d| d as usize);
+            }
+            cell *= 2.0;
+        };
+        let inv_cell = 1.0 / cell;
+        let cell_of = |p: &Point| -> usize {
+            let c = |a: usize| (((p[a] - lo[a]) * inv_cell) as usize).min(dims[a] - 1);
+            (c(2) * dims[1] + c(1)) * dims[0] + c(0)
+        };
+        let n_cells = dims[0] * dims[1] * dims[2];
+        let mut starts = vec![0u32; n_cells + 1];
+        let cells: Vec<u32> = points.iter().map(|p| cell_of(p) as u32).collect();
+        for &c in &cells {
+            starts[c as usize + 1] += 1;
+        }
+        for c in 0..n_cells {
+            starts[c + 1] += starts[c];
+        }
+        let mut fill = starts.clone();
+        let mut sorted = vec![Point::origin(); points.len()];
+        let mut ids = vec![0u32; points.len()];
+        for (i, (&c, p)) in cells.iter().zip(points).enumerate() {
+            let slot = &mut fill[c as usize];
+            sorted[*slot as usize] = *p;
+            ids[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+        Ok(Self { cell, inv_cell, origin: lo, dims, starts, sorted, ids })
+    }
+
+    /// The cell edge actually used, metres (at least the requested one).
+    pub fn cell(&self) -> f32 {
+        self.cell
+    }
+
+    /// Number of indexed points.
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// Whether no point is indexed.
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+
+    /// Calls `f` with the index (into the slice given to [`PointGrid::new`]) of every
+    /// point within distance `r` of `p` (inclusive), in no particular order. A negative
+    /// or NaN `r` or a non-finite `p` finds nothing.
+    pub fn for_each_within(&self, p: &Point, r: f32, mut f: impl FnMut(usize)) {
+        self.for_each_within_d2(p, r, |i, _| f(i));
+    }
+
+    /// As [`PointGrid::for_each_within`], also passing the squared distance.
+    pub fn for_each_within_d2(&self, p: &Point, r: f32, mut f: impl FnMut(usize, f32)) {
+        if !(r >= 0.0) || self.ids.is_empty() || !p.iter().all(|c| c.is_finite()) {
+            return;
+        }
+        let r2 = r * r;
+        let mut lo = [0usize; 3];
+        let mut hi = [0usize; 3];
+        for a in 0..3 {
+            let l = ((p[a] - r - self.origin[a]) * self.inv_cell).floor();
+            let h = ((p[a] + r - self.origin[a]) * self.inv_cell).floor();
+            let max = (self.dims[a] - 1) as f32;
+            if h < 0.0 || l > max {
+                return;
+            }
+            lo[a] = l.max(0.0) as usize;
+            hi[a] = h.min(max) as usize;
+        }
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                let row = (z * self.dims[1] + y) * self.dims[0];
+                let start = self.starts[row + lo[0]] as usize;
+                let end = self.starts[row + hi[0] + 1] as usize;
+                for (q, &id) in self.sorted[start..end].iter().zip(&self.ids[start..end]) {
+                    let d2 = (q - p).norm_squared();
+                    if d2 <= r2 {
+                        f(id as usize, d2);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Parameters of [`estimate_normals`] (Open3D's `KDTreeSearchParamHybrid`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NormalParams {
+    /// At most this many nearest neighbours (the point itself included). Default 10.
+    pub k: usize,
+    /// Neighbours must lie within this distance, metres. Default 0.015.
+    pub radius: f32,
+}
+
+impl Default for NormalParams {
+    fn default() -> Self {
+        Self { k: 10, radius: 0.015 }
+    }
+}
+
+/// The local surface estimate at one point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NormalEstimate {
+    /// Unit normal, or zero when fewer than 3 neighbours were found. Its sign is
+    /// arbitrary until oriented ([`orient_normals_towards`], [`orient_normals_outward`]).
+    pub normal: Vector3<f32>,
+    /// Surface variation `λ0 / (λ0 + λ1 + λ2)` of the neighbourhood covariance, in
+    /// `[0, 1/3]` (0 on a plane); 0 when not estimated.
+    pub curvature: f32,
+    /// Neighbours used, the point itself included.
+    pub neighbours: u32,
+}
+
+impl NormalEstimate {
+    /// Whether the estimate had enough neighbours (3) to define a normal.
+    pub fn is_valid(&self) -> bool {
+        self.neighbours >= 3
+    }
+}
+
+/// Estimates a normal at every point from the PCA of its `k` nearest neighbours within
+/// `radius` (the normal is the covariance's smallest eigenvector, from a closed-form
+/// symmetric 3x3 solver).
+///
+/// # Errors
+/// [`PerceptionError::InvalidParameter`] for `k == 0` or a bad radius and
+/// [`PerceptionError::NonFinitePoint`].
+///
+/// ```
+/// use vantage_core::Point;
+/// use vantage_perception::{NormalParams, estimate_normals};
+/// let pts: Vec<Point> = (0..100).map(|i| Point::new((i % 10) as f32 * 0.005, (i / 10) as f32 * 0.005, 0.0)).collect();
+/// let normals = estimate_normals(&pts, &NormalParams::default()).unwrap();
+/// assert!(normals.iter().all(|n| n.normal.z.abs() > 0.999 && n.neighbours == 10));
+/// ```
+pub fn estimate_normals(points: &[Point], params: &NormalParams) -> Result<Vec<NormalEstimate>, PerceptionError> {
+    if params.k == 0 {
+        return Err(PerceptionError::InvalidParameter { name: "k", value: 0.0, expected: "at least 1" });
+    }
+    positive("radius", params.radius)?;
+    let grid = PointGrid::new(points, params.radius)?;
+    let mut near: Vec<(f32, u32)> = Vec::with_capacity(64);
+    Ok(points
+        .iter()
+        .map(|p| {
+            near.clear();
+            grid.for_each_within_d2(p, params.radius, |i, d2| near.push((d2, i as u32)));
+            if near.len() > params.k {
+                near.select_nth_unstable_by(params.k - 1, |a, b| a.0.total_cmp(&b.0));
+                near.truncate(params.k);
+            }
+            estimate_one(points, p, &near)
+        })
+        .collect())
+}
+
+/// PCA of the neighbours `near` (indices into `points`) around `p`.
+fn estimate_one(points: &[Point], p: &Point, near: &[(f32, u32)]) -> NormalEstimate {
+    let count = near.len() as u32;
+    if count < 3 {
+        return NormalEstimate { normal: Vector3::zeros(), curvature: 0.0, neighbours: count };
+    }
+    // Offsets from the query point keep the f32 sums well conditioned.
+    let mut s = [0.0f32; 3];
+    let mut ss = [0.0f32; 6];
+    for &(_, i) in near {
+        let v = points[i as usize] - p;
+        s[0] += v.x;
+        s[1] += v.y;
+        s[2] += v.z;
+        ss[0] += v.x * v.x;
+        ss[1] += v.x * v.y;
+        ss[2] += v.x * v.z;
+        ss[3] += v.y * v.y;
+        ss[4] += v.y * v.z;
+        ss[5] += v.z * v.z;
+    }
+    let inv = 1.0 / f64::from(count);
+    let m = s.map(|v| f64::from(v) * inv);
+    let c = |k: usize, a: usize, b: usize| f64::from(ss[k]) * inv - m[a] * m[b];
+    let (c01, c02, c12) = (c(1, 0, 1), c(2, 0, 2), c(4, 1, 2));
+    let cov = [[c(0, 0, 0), c01, c02], [c01, c(3, 1, 1), c12], [c02, c12, c(5, 2, 2)]];
+    let (vals, v) = smallest_eigen(&cov);
+    let vals = vals.map(|l| l.max(0.0));
+    let total = vals[0] + vals[1] + vals[2];
+    let curvature = if total > 0.0 { (vals[0] / total) as f32 } else { 0.0 };
+    NormalEstimate { normal: v.cast::<f32>(), curvature, neighbours: count }
+}
+
+fn check_lengths(points: &[Point], normals: &[NormalEstimate]) -> Result<(), PerceptionError> {
+    if points.len() == normals.len() {
+        Ok(())
+    } else {
+        Err(PerceptionError::LengthMismatch { points: points.len(), normals: normals.len() })
+    }
+}
+
+/// Flips every normal that points away from `viewpoint` (a camera position), so that
+/// `normal · (viewpoint - p) >= 0`.
+///
+/// # Errors
+/// [`PerceptionError::LengthMismatch`] if the slices differ in length.
+///
+/// ```
+/// use nalgebra::Vector3;
+/// use vantage_core::Point;
+/// use vantage_perception::{NormalEstimate, orient_normals_towards};
+/// let pts = [Point::origin()];
+/// let mut n = [NormalEstimate { normal: Vector3::new(0.0, 0.0, -1.0), curvature: 0.0, neighbours: 10 }];
+/// orient_normals_towards(&pts, &mut n, &Point::new(0.0, 0.0, 1.0)).unwrap();
+/// assert_eq!(n[0].normal.z, 1.0);
+/// ```
+pub fn orient_normals_towards(
+    points: &[Point],
+    normals: &mut [NormalEstimate],
+    viewpoint: &Point,
+) -> Result<(), PerceptionError> {
+    check_lengths(points, normals)?;
+    for (p, n) in points.iter().zip(normals.iter_mut()) {
+        if n.normal.dot(&(viewpoint - p)) < 0.0 {
+            n.normal = -n.normal;
+        }
+    }
+    Ok(())
+}
+
+/// Flips every normal that points towards `centre`, so that `normal · (p - centre) >= 0`
+/// (outward for a roughly convex object around `centre`).
+///
+/// # Errors
+/// [`PerceptionError::LengthMismatch`] if the slices differ in length.
+///
+/// ```
+/// use nalgebra::Vector3;
+/// use vantage_core::Point;
+/// use vantage_perception::{NormalEstimate, orient_normals_outward};
+/// let pts = [Point::new(1.0, 0.0, 0.0)];
+/// let mut n = [NormalEstimate { normal: Vector3::new(-1.0, 0.0, 0.0), curvature: 0.0, neighbours: 10 }];
+/// orient_normals_outward(&pts, &mut n, &Point::origin()).unwrap();
+/// assert_eq!(n[0].normal.x, 1.0);
+/// ```
+pub fn orient_normals_outward(
+    points: &[Point],
+    normals: &mut [NormalEstimate],
+    centre: &Point,
+) -> Result<(), PerceptionError> {
+    check_lengths(points, normals)?;
+    for (p, n) in points.iter().zip(normals.iter_mut()) {
+        if n.normal.dot(&(p - centre)) < 0.0 {
+            n.normal = -n.normal;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn unit(rng: &mut ChaCha8Rng) -> Vector3<f32> {
+        loop {
+            let v = Vector3::<f32>::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            let n = v.norm();
+            if n > 0.1 && n <= 1.0 {
+                return v / n;
+            }
+        }
+    }
+
+    #[test]
+    fn grid_queries_match_brute_force() {
+        for seed in 0..10u64 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let n = rng.random_range(1..3000);
+            // Odd seeds: a sparse, wide cloud with a tiny cell, which forces coarsening.
+            let (half, cell) = if seed % 2 == 1 { (50.0, 0.001) } else { (0.2, rng.random_range(0.005..0.05)) };
+            let pts: Vec<Point> =
+                (0..n).map(|_| Point::from(unit(&mut rng) * rng.random_range(0.0..half))).collect();
+            let grid = PointGrid::new(&pts, cell).unwrap();
+            assert!(grid.cell() >= cell && grid.len() == n);
+            for q in 0..50 {
+                let p = Point::from(unit(&mut rng) * rng.random_range(0.0..1.3 * half));
+                let r = [0.0, cell, 2.5 * cell, half * 0.3][q % 4];
+                let mut got = Vec::new();
+                grid.for_each_within(&p, r, |i| got.push(i));
+                got.sort_unstable();
+                let want: Vec<usize> = (0..n).filter(|&i| (pts[i] - p).norm_squared() <= r * r).collect();
+                assert_eq!(got, want, "seed {seed}: n {n}, cell {cell}, query {p:?}, r {r}");
+            }
+        }
+        let grid = PointGrid::new(&[], 0.01).unwrap();
+        let mut calls = 0;
+        grid.for_each_within(&Point::origin(), 1.0, |_| calls += 1);
+        assert_eq!(calls, 0);
+        assert!(PointGrid::new(&[Point::new(f32::NAN, 0.0, 0.0)], 0.01).is_err());
+    }
+
+    #[test]
+    fn sphere_normals_point_outward() {
+        for seed in 0..4u64 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let centre = Point::new(rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3), rng.random_range(0.0..0.3));
+            let radius = rng.random_range(0.04..0.08);
+            let n = 6000;
+            let pts: Vec<Point> = (0..n)
+                .map(|_| centre + unit(&mut rng) * (radius + rng.random_range(-0.0005..0.0005)))
+                .collect();
+            let mut normals = estimate_normals(&pts, &NormalParams { k: 30, radius: 0.015 }).unwrap();
+            orient_normals_outward(&pts, &mut normals, &centre).unwrap();
+            let ctx = format!("seed {seed}: centre {centre:?}, radius {radius}");
+            let worst = pts
+                .iter()
+                .zip(&normals)
+                .map(|(p, e)| {
+                    assert!(e.is_valid() && e.neighbours <= 30, "{ctx}: {e:?}");
+                    e.normal.dot(&(p - centre).normalize()).clamp(-1.0, 1.0).acos().to_degrees()
+                })
+                .fold(0.0f32, f32::max);
+            assert!(worst < 6.0, "{ctx}: worst normal error {worst} deg");
+        }
+    }
+
+    #[test]
+    fn plane_curvature_is_zero_and_corner_is_not() {
+        let pts: Vec<Point> = (0..400).map(|i| Point::new((i % 20) as f32 * 0.004, (i / 20) as f32 * 0.004, 0.0)).collect();
+        let e = estimate_normals(&pts, &NormalParams::default()).unwrap();
+        assert!(e.iter().all(|n| n.curvature < 1e-6 && n.normal.z.abs() > 0.9999));
+        // A corner of three orthogonal faces is far from flat; by symmetry its normal is
+        // the diagonal.
+        let mut corner = Vec::new();
+        for i in 0..6 {
+            for j in 0..6 {
+                let (a, b) = (i as f32 * 0.002, j as f32 * 0.002);
+                corner.extend([Point::new(a, b, 0.0), Point::new(a, 0.0, b), Point::new(0.0, a, b)]);
+            }
+        }
+        let e = estimate_normals(&corner, &NormalParams { k: 60, radius: 0.03 }).unwrap();
+        let diagonal = Vector3::new(1.0f32, 1.0, 1.0).normalize();
+        assert!(e[0].curvature > 0.1 && e[0].normal.dot(&diagonal).abs() > 0.9999, "{:?}", e[0]);
+    }
+
+    #[test]
+    fn isolated_points_have_no_normal() {
+        let pts = [Point::origin(), Point::new(1.0, 0.0, 0.0), Point::new(1.001, 0.0, 0.0)];
+        let e = estimate_normals(&pts, &NormalParams::default()).unwrap();
+        assert_eq!(e[0], NormalEstimate { normal: Vector3::zeros(), curvature: 0.0, neighbours: 1 });
+        assert!(!e[1].is_valid() && e[1].neighbours == 2);
+        assert!(estimate_normals(&pts, &NormalParams { k: 0, radius: 0.01 }).is_err());
+        assert!(estimate_normals(&pts, &NormalParams { k: 5, radius: -0.01 }).is_err());
+    }
+
+    #[test]
+    fn orientation_faces_the_viewpoint() {
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let pts: Vec<Point> = (0..100).map(|_| Point::from(unit(&mut rng) * 0.1)).collect();
+        let mut normals: Vec<NormalEstimate> = (0..100)
+            .map(|_| NormalEstimate { normal: unit(&mut rng), curvature: 0.0, neighbours: 10 })
+            .collect();
+        let eye = Point::new(0.0, 0.0, 1.0);
+        orient_normals_towards(&pts, &mut normals, &eye).unwrap();
+        assert!(pts.iter().zip(&normals).all(|(p, n)| n.normal.dot(&(eye - p)) >= 0.0));
+        assert_eq!(
+            orient_normals_towards(&pts[1..], &mut normals, &eye),
+            Err(PerceptionError::LengthMismatch { points: 99, normals: 100 })
+        );
+    }
+}

@@ -1,0 +1,179 @@
+//! Choosing a policy from a string (command line, parameter file).
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use crate::model::{Model, ModelFileError};
+use crate::policy::{HeuristicPolicy, LearnedPolicy, Policy, RandomPolicy};
+
+/// Which policy to run.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum PolicySpec {
+    /// [`RandomPolicy`].
+    Random,
+    /// [`HeuristicPolicy`].
+    Heuristic,
+    /// [`LearnedPolicy`] with the model file at this path.
+    Learned(PathBuf),
+}
+
+/// A policy spec could not be parsed or built.
+#[derive(Debug, thiserror::Error)]
+pub enum PolicyError {
+    /// Neither a policy name nor something that looks like a model path.
+    #[error(
+        "unknown policy {given:?}: expected \"random\", \"heuristic\", \"learned\" or a model \
+         file path (containing '/' or ending in .json)"
+    )]
+    UnknownSpec {
+        /// What was given.
+        given: String,
+    },
+    /// `"learned"` was given but no default model path is configured.
+    #[error(
+        "policy \"learned\" needs a model path: give the path itself or configure a default model"
+    )]
+    NoDefaultModel,
+    /// The model file could not be loaded.
+    #[error(transparent)]
+    Model(#[from] ModelFileError),
+}
+
+impl PolicySpec {
+    /// Parses a spec: `"random"`, `"heuristic"` (case-insensitive), `"learned"` (the
+    /// `default_model`, an error without one), or a model file path: anything that
+    /// contains a path separator or ends in `.json` (write `./model` for a file in
+    /// the current directory without an extension). Other words are errors, so a
+    /// misspelt policy name is not mistaken for a missing file.
+    ///
+    /// ```
+    /// use std::path::{Path, PathBuf};
+    /// use vantage_policy::PolicySpec;
+    /// assert_eq!(PolicySpec::parse("Heuristic", None).unwrap(), PolicySpec::Heuristic);
+    /// let default = Path::new("models/policy.json");
+    /// assert_eq!(
+    ///     PolicySpec::parse("learned", Some(default)).unwrap(),
+    ///     PolicySpec::Learned(PathBuf::from("models/policy.json"))
+    /// );
+    /// assert!(PolicySpec::parse("heurstic", None).is_err());
+    /// ```
+    pub fn parse(spec: &str, default_model: Option<&Path>) -> Result<Self, PolicyError> {
+        let trimmed = spec.trim();
+        if trimmed.eq_ignore_ascii_case("random") {
+            Ok(PolicySpec::Random)
+        } else if trimmed.eq_ignore_ascii_case("heuristic") {
+            Ok(PolicySpec::Heuristic)
+        } else if trimmed.eq_ignore_ascii_case("learned") {
+            default_model
+                .map(|p| PolicySpec::Learned(p.to_path_buf()))
+                .ok_or(PolicyError::NoDefaultModel)
+        } else if trimmed.contains(['/', std::path::MAIN_SEPARATOR])
+            || Path::new(trimmed)
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+        {
+            Ok(PolicySpec::Learned(PathBuf::from(trimmed)))
+        } else {
+            Err(PolicyError::UnknownSpec {
+                given: spec.to_string(),
+            })
+        }
+    }
+
+    /// Builds the policy; `seed` seeds the random policy (the others ignore it).
+    /// A learned spec loads its model file.
+    pub fn build(&self, seed: u64) -> Result<Box<dyn Policy>, PolicyError> {
+        Ok(match self {
+            PolicySpec::Random => Box::new(RandomPolicy::new(seed)),
+            PolicySpec::Heuristic => Box::new(HeuristicPolicy),
+            PolicySpec::Learned(path) => Box::new(LearnedPolicy::new(Model::load(path)?)),
+        })
+    }
+}
+
+impl fmt::Display for PolicySpec {
+    /// The spec string that parses back to this spec.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PolicySpec::Random => f.write_str("random"),
+            PolicySpec::Heuristic => f.write_str("heuristic"),
+            PolicySpec::Learned(path) => write!(f, "{}", path.display()),
+        }
+    }
+}
+
+/// Builds a policy from a spec string without a default model
+/// ([`PolicySpec::parse`] then [`PolicySpec::build`]).
+///
+/// ```
+/// use vantage_policy::{Decision, Direction, STATE_LEN, policy_from_spec};
+/// let mut policy = policy_from_spec("heuristic", 0).unwrap();
+/// let state = [0.0f32; STATE_LEN];
+/// let first = policy.decide(&Decision { state: &state, step_index: 0, previous: None });
+/// assert_eq!((policy.name(), first), ("heuristic", Direction::W));
+/// assert!(policy_from_spec("no/such/model.json", 0).is_err());
+/// ```
+pub fn policy_from_spec(spec: &str, seed: u64) -> Result<Box<dyn Policy>, PolicyError> {
+    PolicySpec::parse(spec, None)?.build(seed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_names_paths_and_rejects_words() {
+        assert_eq!(
+            PolicySpec::parse(" RANDOM ", None).unwrap(),
+            PolicySpec::Random
+        );
+        assert_eq!(
+            PolicySpec::parse("m.json", None).unwrap(),
+            PolicySpec::Learned(PathBuf::from("m.json"))
+        );
+        assert_eq!(
+            PolicySpec::parse("./model", None).unwrap(),
+            PolicySpec::Learned(PathBuf::from("./model"))
+        );
+        assert!(matches!(
+            PolicySpec::parse("learned", None),
+            Err(PolicyError::NoDefaultModel)
+        ));
+        assert!(matches!(
+            PolicySpec::parse("randm", None),
+            Err(PolicyError::UnknownSpec { given }) if given == "randm"
+        ));
+        for spec in [
+            PolicySpec::Random,
+            PolicySpec::Heuristic,
+            PolicySpec::Learned("a/b.json".into()),
+        ] {
+            assert_eq!(PolicySpec::parse(&spec.to_string(), None).unwrap(), spec);
+        }
+    }
+
+    #[test]
+    fn missing_model_file_is_an_io_error() {
+        let err = policy_from_spec("/nonexistent/vantage/model.json", 3).err();
+        assert!(
+            matches!(err, Some(PolicyError::Model(ModelFileError::Io { .. }))),
+            "{err:?}"
+        );
+    }
+
+    #[test]
+    fn random_spec_is_seeded() {
+        let state = [0.0f32; crate::STATE_LEN];
+        let ctx = crate::Decision {
+            state: &state,
+            step_index: 0,
+            previous: None,
+        };
+        let run = |seed| {
+            let mut p = policy_from_spec("random", seed).unwrap();
+            (0..16).map(|_| p.decide(&ctx)).collect::<Vec<_>>()
+        };
+        assert_eq!(run(4), run(4));
+        assert_ne!(run(4), run(5));
+    }
+}

@@ -1,0 +1,386 @@
+//! [`NodeHandle`]: a ros2-client node with the Vantage conventions applied.
+
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Duration;
+
+use ros2_client::rosout::{NodeLoggingHandle, RosoutRaw};
+use ros2_client::{
+    Client, Context, Message, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue,
+    Publisher, QosProfile, Server, ServiceMapping, ServiceTypeName, Subscription,
+};
+use serde_yaml::Value;
+use tokio::sync::watch;
+use vantage_msgs::{RosService, RosType};
+
+use crate::args::{LogLevel, Remap, RosArgs};
+use crate::context::DdsSettings;
+use crate::names::resolve_remapped;
+use crate::params::{NodeParams, flatten, load_tree, with_parameter};
+use crate::{RosError, qos};
+
+/// The merged parameter tree and typed parameters, shared with the parameter services.
+struct ParamState<P> {
+    tree: Value,
+    tx: watch::Sender<P>,
+}
+
+/// A logger writing to stderr and `/rosout` under the node's name. Cheap to clone and
+/// `Send`, for tasks.
+#[derive(Clone)]
+pub struct Logger {
+    name: Arc<str>,
+    rosout: Arc<NodeLoggingHandle>,
+    min: LogLevel,
+}
+
+impl Logger {
+    /// Logs `msg` at `level` (dropped below the `--log-level` threshold, default INFO).
+    pub fn log(&self, level: LogLevel, msg: &str) {
+        if level < self.min {
+            return;
+        }
+        let stamp = ros2_client::builtin_interfaces::Time::now();
+        let nanos = stamp.to_nanos();
+        eprintln!(
+            "[{}] [{}.{:09}] [{}]: {msg}",
+            level.name(),
+            nanos.div_euclid(1_000_000_000),
+            nanos.rem_euclid(1_000_000_000),
+            self.name
+        );
+        let rl = match level {
+            LogLevel::Debug => ros2_client::ros2::LogLevel::Debug,
+            LogLevel::Info => ros2_client::ros2::LogLevel::Info,
+            LogLevel::Warn => ros2_client::ros2::LogLevel::Warn,
+            LogLevel::Error => ros2_client::ros2::LogLevel::Error,
+            LogLevel::Fatal => ros2_client::ros2::LogLevel::Fatal,
+        };
+        self.rosout
+            .rosout_raw(stamp, rl, &self.name, msg, "", "", 0);
+    }
+
+    /// Logs at DEBUG.
+    pub fn debug(&self, msg: &str) {
+        self.log(LogLevel::Debug, msg);
+    }
+    /// Logs at INFO.
+    pub fn info(&self, msg: &str) {
+        self.log(LogLevel::Info, msg);
+    }
+    /// Logs at WARN.
+    pub fn warn(&self, msg: &str) {
+        self.log(LogLevel::Warn, msg);
+    }
+    /// Logs at ERROR.
+    pub fn error(&self, msg: &str) {
+        self.log(LogLevel::Error, msg);
+    }
+}
+
+/// A running ROS 2 node: name and namespace from the command line, typed parameters
+/// served through the standard parameter services, `/rosout` logging, remapped names and
+/// the project's QoS presets.
+///
+/// Must be created inside a tokio runtime: the node's spinner (discovery, parameter
+/// services) runs as a tokio task until the handle is dropped.
+pub struct NodeHandle<P: NodeParams> {
+    node: Node,
+    name: String,
+    namespace: String,
+    remaps: Vec<Remap>,
+    params: Arc<Mutex<ParamState<P>>>,
+    rx: watch::Receiver<P>,
+    logger: Logger,
+}
+
+fn dds(what: &'static str) -> impl Fn(ros2_client::CreateError) -> RosError {
+    move |e| RosError::Dds {
+        what,
+        message: e.to_string(),
+    }
+}
+
+fn split_type(type_name: &'static str) -> (&'static str, &'static str) {
+    let package = type_name.split('/').next().unwrap_or_default();
+    let name = type_name.rsplit('/').next().unwrap_or_default();
+    (package, name)
+}
+
+impl<P: NodeParams> NodeHandle<P> {
+    /// Creates the node `default_name` (subject to `-r __node:=` / `__ns:=`) on a context
+    /// built from the environment ([`DdsSettings::from_env`]).
+    pub fn new(default_name: &str, args: &RosArgs) -> Result<Self, RosError> {
+        let (settings, warnings) = DdsSettings::from_env()?;
+        let ctx = settings.context()?;
+        let handle = Self::with_context(&ctx, default_name, args)?;
+        for w in warnings {
+            handle.logger.warn(&w);
+        }
+        Ok(handle)
+    }
+
+    /// Creates the node on an existing context (tests use one with a private domain id).
+    pub fn with_context(
+        ctx: &Context,
+        default_name: &str,
+        args: &RosArgs,
+    ) -> Result<Self, RosError> {
+        let runtime = tokio::runtime::Handle::try_current().map_err(|_| RosError::NoRuntime)?;
+        let name = args.resolved_node_name(default_name);
+        let namespace = args.resolved_namespace(default_name);
+        let (typed, tree) = load_tree::<P>(&name, &namespace, args)?;
+        let (tx, rx) = watch::channel(typed);
+        let params = Arc::new(Mutex::new(ParamState { tree, tx }));
+
+        let mut options = NodeOptions::new()
+            .enable_rosout(true)
+            .start_parameter_services(true);
+        let flat = {
+            let state = params.lock().unwrap_or_else(PoisonError::into_inner);
+            flatten(&state.tree)?
+        };
+        for (pname, value) in flat {
+            options = options.declare_parameter(&pname, value);
+        }
+        let validate_state = Arc::clone(&params);
+        options =
+            options.parameter_validator(Box::new(move |pname: &str, value: &ParameterValue| {
+                let state = validate_state
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner);
+                with_parameter::<P>(&state.tree, pname, value)
+                    .map(|_| ())
+                    .map_err(|e| e.to_string())
+            }));
+        let apply_state = Arc::clone(&params);
+        options =
+            options.parameter_set_action(Box::new(move |pname: &str, value: &ParameterValue| {
+                let mut state = apply_state.lock().unwrap_or_else(PoisonError::into_inner);
+                let (typed, tree) =
+                    with_parameter::<P>(&state.tree, pname, value).map_err(|e| e.to_string())?;
+                state.tree = tree;
+                state.tx.send_replace(typed);
+                Ok(())
+            }));
+
+        let node_name = NodeName::new(&namespace, &name).map_err(|e| {
+            RosError::Name(crate::NameError {
+                name: format!("{namespace}/{name}"),
+                reason: name_reason(&e),
+            })
+        })?;
+        let mut node = ctx
+            .new_node(node_name, options)
+            .map_err(|e| RosError::Dds {
+                what: "create node",
+                message: format!("{e}"),
+            })?;
+        let spinner = node.spinner().map_err(dds("create spinner"))?;
+        runtime.spawn(async move {
+            if let Err(e) = spinner.spin().await {
+                eprintln!("[ERROR] node spinner stopped: {e}");
+            }
+        });
+        let logger_name = namespace
+            .trim_start_matches('/')
+            .split('/')
+            .filter(|s| !s.is_empty())
+            .chain([name.as_str()])
+            .collect::<Vec<_>>()
+            .join(".");
+        let logger = Logger {
+            name: logger_name.into(),
+            rosout: Arc::new(node.logging_handle()),
+            min: args.log_level.unwrap_or(LogLevel::Info),
+        };
+        for w in &args.warnings {
+            logger.warn(w);
+        }
+        Ok(NodeHandle {
+            node,
+            name,
+            namespace,
+            remaps: args.remaps.clone(),
+            params,
+            rx,
+            logger,
+        })
+    }
+
+    /// The node's base name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The node's namespace (absolute).
+    pub fn namespace(&self) -> &str {
+        &self.namespace
+    }
+
+    /// The current typed parameters (updated by the parameter services).
+    pub fn params(&self) -> P {
+        self.rx.borrow().clone()
+    }
+
+    /// A receiver that sees every parameter change.
+    pub fn params_watch(&self) -> watch::Receiver<P> {
+        self.rx.clone()
+    }
+
+    /// The parameter tree as YAML (for logging the effective configuration).
+    pub fn params_yaml(&self) -> String {
+        let state = self.params.lock().unwrap_or_else(PoisonError::into_inner);
+        serde_yaml::to_string(&state.tree).unwrap_or_default()
+    }
+
+    /// The node's logger.
+    pub fn logger(&self) -> Logger {
+        self.logger.clone()
+    }
+
+    /// The underlying ros2-client node.
+    pub fn node(&self) -> &Node {
+        &self.node
+    }
+
+    /// The underlying ros2-client node, mutably (to create entities directly).
+    pub fn node_mut(&mut self) -> &mut Node {
+        &mut self.node
+    }
+
+    /// Resolves a topic or service name (`~/x`, relative, absolute) and applies `-r`.
+    pub fn resolve(&self, name: &str) -> Result<String, RosError> {
+        Ok(resolve_remapped(
+            name,
+            &self.namespace,
+            &self.name,
+            &self.remaps,
+        )?)
+    }
+
+    fn ros_name(&self, name: &str) -> Result<Name, RosError> {
+        let resolved = self.resolve(name)?;
+        Name::parse(&resolved).map_err(|e| {
+            RosError::Name(crate::NameError {
+                name: resolved,
+                reason: name_reason(&e),
+            })
+        })
+    }
+
+    /// A publisher of `M` on `topic` with `qos` (use the [`qos`] presets).
+    pub fn publisher<M: RosType + Message>(
+        &mut self,
+        topic: &str,
+        qos: QosProfile,
+    ) -> Result<Publisher<M>, RosError> {
+        let name = self.ros_name(topic)?;
+        let (package, type_name) = split_type(M::TYPE_NAME);
+        let topic = self
+            .node
+            .create_topic(&name, MessageTypeName::new(package, type_name), &qos)
+            .map_err(dds("create topic"))?;
+        self.node
+            .create_publisher(&topic, Some(qos))
+            .map_err(dds("create publisher"))
+    }
+
+    /// A subscription to `M` on `topic` with `qos`.
+    pub fn subscription<M: RosType + Message>(
+        &mut self,
+        topic: &str,
+        qos: QosProfile,
+    ) -> Result<Subscription<M>, RosError> {
+        let name = self.ros_name(topic)?;
+        let (package, type_name) = split_type(M::TYPE_NAME);
+        let topic = self
+            .node
+            .create_topic(&name, MessageTypeName::new(package, type_name), &qos)
+            .map_err(dds("create topic"))?;
+        self.node
+            .create_subscription(&topic, Some(qos))
+            .map_err(dds("create subscription"))
+    }
+
+    /// A server of service `S` on `name`, with the Enhanced mapping rclcpp/rclpy on Fast
+    /// DDS use, and [`qos::services`].
+    pub fn server<S: RosService>(
+        &mut self,
+        name: &str,
+    ) -> Result<Server<S::Request, S::Response>, RosError>
+    where
+        S::Request: Message,
+        S::Response: Message,
+    {
+        let name = self.ros_name(name)?;
+        let (package, type_name) = split_type(S::TYPE_NAME);
+        self.node
+            .create_server(
+                ServiceMapping::Enhanced,
+                &name,
+                &ServiceTypeName::new(package, type_name),
+                qos::services(),
+                qos::services(),
+            )
+            .map_err(dds("create service server"))
+    }
+
+    /// A client of service `S` on `name` (Enhanced mapping, [`qos::services`]).
+    pub fn client<S: RosService>(
+        &mut self,
+        name: &str,
+    ) -> Result<Client<S::Request, S::Response>, RosError>
+    where
+        S::Request: Message,
+        S::Response: Message,
+    {
+        let name = self.ros_name(name)?;
+        let (package, type_name) = split_type(S::TYPE_NAME);
+        self.node
+            .create_client(
+                ServiceMapping::Enhanced,
+                &name,
+                &ServiceTypeName::new(package, type_name),
+                qos::services(),
+                qos::services(),
+            )
+            .map_err(dds("create service client"))
+    }
+
+    /// Waits (up to `timeout`) for the server of `client`, sends `request` and waits for
+    /// the response in the same overall `timeout`.
+    pub async fn call<Req, Resp>(
+        &self,
+        client: &Client<Req, Resp>,
+        request: Req,
+        timeout: Duration,
+    ) -> Result<Resp, RosError>
+    where
+        Req: Message + Clone + 'static,
+        Resp: Message + 'static,
+    {
+        let call = async {
+            client.wait_for_service(&self.node).await;
+            client
+                .async_call_service(request)
+                .await
+                .map_err(|e| RosError::Service {
+                    message: format!("{e:?}"),
+                })
+        };
+        tokio::time::timeout(timeout, call)
+            .await
+            .map_err(|_| RosError::Timeout {
+                what: "service call",
+                after: timeout,
+            })?
+    }
+}
+
+fn name_reason(e: &ros2_client::names::NameError) -> &'static str {
+    match e {
+        ros2_client::names::NameError::Empty => "empty name",
+        ros2_client::names::NameError::BadChar(_) => "bad character",
+        ros2_client::names::NameError::BadSlash(..) => "misplaced `/`",
+    }
+}

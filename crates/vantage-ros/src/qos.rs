@@ -1,0 +1,77 @@
+//! The QoS presets of the Vantage ROS graph contract (`INTERFACES.md`).
+
+use ros2_client::QosProfile;
+use ros2_client::qos::{Durability, History, Reliability, WhenFull};
+
+fn base(reliability: Reliability, durability: Durability, depth: usize) -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability(reliability)
+        .durability(durability)
+        .history(History::KeepLast { depth })
+}
+
+const RELIABLE: Reliability = Reliability::Reliable {
+    when_full: WhenFull::DEFAULT,
+};
+
+/// Sensor data: best effort, keep last 5, volatile (`/camera/depth/points`).
+pub fn sensor_data() -> QosProfile {
+    base(Reliability::BestEffort, Durability::Volatile, 5)
+}
+
+/// Reliable, volatile, keep last `depth` (`/stitcher/*_points` use depth 1).
+pub fn reliable_keep_last(depth: usize) -> QosProfile {
+    base(RELIABLE, Durability::Volatile, depth)
+}
+
+/// Reliable, transient local, keep last 1: late joiners get the last sample
+/// (`/robot_description`, `/grasp_result`).
+pub fn transient_local() -> QosProfile {
+    base(RELIABLE, Durability::TransientLocal, 1)
+}
+
+/// The ROS 2 default: reliable, keep last 10, volatile (`/joint_states`, `/tf`, markers).
+pub fn default() -> QosProfile {
+    base(RELIABLE, Durability::Volatile, 10)
+}
+
+/// `/tf_static`: reliable, transient local, keep last 1, as tf2's static broadcaster.
+pub fn tf_static() -> QosProfile {
+    transient_local()
+}
+
+/// Services (requests and replies): the rmw services default, reliable, volatile, keep
+/// last 10.
+pub fn services() -> QosProfile {
+    default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_match_the_contract() {
+        let s = sensor_data();
+        assert_eq!(
+            (s.reliability, s.durability, s.history),
+            (
+                Reliability::BestEffort,
+                Durability::Volatile,
+                History::KeepLast { depth: 5 }
+            )
+        );
+        let t = tf_static();
+        assert!(matches!(t.reliability, Reliability::Reliable { .. }));
+        assert_eq!(
+            (t.durability, t.history),
+            (Durability::TransientLocal, History::KeepLast { depth: 1 })
+        );
+        assert_eq!(default().history, History::KeepLast { depth: 10 });
+        assert_eq!(
+            reliable_keep_last(1).history,
+            History::KeepLast { depth: 1 }
+        );
+        assert_eq!(reliable_keep_last(1).durability, Durability::Volatile);
+    }
+}

@@ -1,0 +1,16 @@
+# Test-only tf2_msgs: the upstream TFMessage definition, byte for byte, so that its
+# type name and RIHS01 type hash match ROS 2 Jazzy's tf2_msgs/msg/TFMessage.
+cmake_minimum_required(VERSION 3.8)
+project(tf2_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(geometry_msgs REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/TFMessage.msg"
+  DEPENDENCIES geometry_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()
