@@ -10,7 +10,7 @@ use std::sync::Arc;
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use vantage_core::write_ply;
-use vantage_episode::{EpisodeConfig, EpisodeTrace, SimIo, run_loop};
+use vantage_episode::{EpisodeConfig, EpisodeTrace, Observation, SimIo, run_loop};
 use vantage_sim::Robot;
 
 #[derive(Parser)]
@@ -60,7 +60,7 @@ enum Command {
 fn load_robot(urdf: Option<&Path>) -> Result<Arc<Robot>> {
     let robot = match urdf {
         Some(path) => Robot::from_urdf_file(path).with_context(|| format!("loading URDF {}", path.display()))?,
-        None => Robot::default_arm().context("loading the built-in URDF")?,
+        None => Robot::default_arm(),
     };
     Ok(Arc::new(robot))
 }
@@ -73,7 +73,7 @@ fn main() -> Result<()> {
         Command::Render { object, seed, out } => {
             let (io, _sphere, (viewpoint, joints)) = SimIo::sample(&object, seed, robot.clone(), &config)?;
             let pose = robot.camera_pose(&joints)?;
-            let depth = config.camera.render(&io.scene.world_mesh(), &pose, seed);
+            let depth = config.camera.render(&io.scene.world_mesh(), &pose, seed)?;
             let cloud = depth.cloud();
             let file = fs::File::create(&out).with_context(|| format!("creating {}", out.display()))?;
             write_ply(file, &cloud.points).with_context(|| format!("writing {}", out.display()))?;
@@ -95,7 +95,7 @@ fn main() -> Result<()> {
                 print_trace(&trace);
             }
             if let Some(dir) = save {
-                save_episode(&dir, &trace)?;
+                save_episode(&dir, &trace, io.last_observation())?;
             }
             if !trace.success {
                 bail!("no good grasp: {}", trace.reason);
@@ -142,8 +142,16 @@ fn print_trace(trace: &EpisodeTrace) {
     }
 }
 
-fn save_episode(dir: &Path, trace: &EpisodeTrace) -> Result<()> {
+fn save_episode(dir: &Path, trace: &EpisodeTrace, last: Option<&Observation>) -> Result<()> {
     fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    if let Some(obs) = last {
+        for (name, cloud) in [("object", &obs.object), ("table", &obs.table), ("unexplored", &obs.unexplored)] {
+            let path = dir.join(format!("{name}.ply"));
+            let file = fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+            write_ply(file, &cloud.points).with_context(|| format!("writing {}", path.display()))?;
+        }
+        println!("saved the fused object, table and unexplored clouds (world frame, PLY) to {}", dir.display());
+    }
     let path = dir.join("trace.json");
     fs::write(&path, serde_json::to_string_pretty(trace)?).with_context(|| format!("writing {}", path.display()))?;
     println!("saved trace to {}", path.display());

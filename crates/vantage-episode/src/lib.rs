@@ -15,5 +15,5 @@ pub use config::{EpisodeConfig, LoopConfig, SceneConfig};
 pub use runner::{
     EpisodeError, EpisodeIo, EpisodeTrace, Observation, StepRecord, ViewTarget, run_loop,
 };
-pub use sim_io::{SimIo, run_sim_episode};
+pub use sim_io::{SimIo, run_sim_episode, sample_scene};
 pub use stitch::{StitchConfig, StitchError, Stitcher};

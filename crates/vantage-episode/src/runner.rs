@@ -152,6 +152,7 @@ pub fn run_loop(
     let (object, seed) = names;
     let step = cfg.step_deg.to_radians();
     policy.reset(seed);
+    let policy_name = policy.name().to_string();
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ REPLACEMENT_SALT);
     let start_vp = start.0;
     let mut target = ViewTarget { viewpoint: start_vp, joints: start.1, direction: None, step_index: 0 };
@@ -177,7 +178,7 @@ pub fn run_loop(
         let finish = |views: Vec<StepRecord>, reason: String| EpisodeTrace {
             object: object.to_string(),
             seed,
-            policy: policy_name(policy),
+            policy: policy_name.clone(),
             success: outcome.success,
             steps: k,
             grasp: outcome.grasp.clone(),
@@ -202,8 +203,8 @@ pub fn run_loop(
         let mut rejected = Vec::new();
         let mut dir = proposed;
         let next = loop {
-            let vp = sphere.step(&target.viewpoint, dir, step);
-            match reach(robot, sphere, &vp, &target.joints) {
+            let vp = sphere.step(target.viewpoint, dir, step);
+            match reach(robot, sphere, vp, &target.joints) {
                 Ok(joints) => break Some((vp, joints)),
                 Err(_) => {
                     rejected.push(dir);
@@ -223,8 +224,4 @@ pub fn run_loop(
         previous = Some(dir);
         target = ViewTarget { viewpoint: vp, joints, direction: Some(dir), step_index: k + 1 };
     }
-}
-
-fn policy_name(policy: &dyn Policy) -> String {
-    policy.name().to_string()
 }

@@ -48,33 +48,14 @@ impl SimIo {
         })
     }
 
-    /// Samples the scene and start viewpoint of `seed` for `object`.
-    ///
-    /// The object pose and the start viewpoint come from independent seeded
-    /// streams, so the same seed gives the same scene whatever the policy.
+    /// Samples the scene and start viewpoint of `seed` for `object` (see [`sample_scene`]).
     pub fn sample(
         object: &str,
         seed: u64,
         robot: Arc<Robot>,
         config: &EpisodeConfig,
     ) -> Result<(Self, Viewsphere, (Viewpoint, Vec<f64>)), EpisodeError> {
-        let setup = |e: &dyn std::fmt::Display| EpisodeError::Setup(format!("{object} seed {seed}: {e}"));
-        let mesh = vantage_sim::object_mesh(object).map_err(|e| setup(&e))?;
-        let sampling = PoseSampling {
-            opening: config.grasp.opening as f64,
-            standing_probability: config.scene.standing_probability,
-            xy_range: config.scene.xy_range,
-        };
-        let mut pose_rng = ChaCha8Rng::seed_from_u64(seed ^ POSE_SALT);
-        let pose = vantage_sim::sample_object_pose(&mesh, &mut pose_rng, &sampling).map_err(|e| setup(&e))?;
-        let scene = Scene { object_name: object.to_string(), object: mesh, object_pose: pose, table: TableSpec::default() };
-        let sphere = Viewsphere {
-            centre: scene.viewsphere_centre(),
-            radius: config.scene.radius,
-            max_polar: config.scene.max_polar_deg.to_radians(),
-        };
-        let mut start_rng = ChaCha8Rng::seed_from_u64(seed ^ START_SALT);
-        let start = sample_start(&robot, &sphere, &mut start_rng).map_err(|e| setup(&e))?;
+        let (scene, sphere, start) = sample_scene(object, seed, &robot, config)?;
         let io = Self::new(scene, robot, config, seed)?;
         Ok((io, sphere, start))
     }
@@ -108,6 +89,38 @@ impl EpisodeIo for SimIo {
         synthesize(&obs.object, &obs.table, &obs.unexplored, &self.grasp)
             .map_err(|e| EpisodeError::Synthesize { step_index, message: e.to_string() })
     }
+}
+
+/// Samples the scene of `object` and `seed`: the object pose, the viewsphere around
+/// it, and a reachable start viewpoint with its joints.
+///
+/// The object pose and the start viewpoint come from independent seeded streams,
+/// so the same seed gives the same scene whatever the policy. The `camera_sim` node
+/// calls this too, so a scene over DDS is the in-process scene of the same seed.
+pub fn sample_scene(
+    object: &str,
+    seed: u64,
+    robot: &Robot,
+    config: &EpisodeConfig,
+) -> Result<(Scene, Viewsphere, (Viewpoint, Vec<f64>)), EpisodeError> {
+    let setup = |e: &dyn std::fmt::Display| EpisodeError::Setup(format!("{object} seed {seed}: {e}"));
+    let mesh = vantage_sim::object_mesh(object).map_err(|e| setup(&e))?;
+    let sampling = PoseSampling {
+        opening: config.grasp.opening as f64,
+        standing_probability: config.scene.standing_probability,
+        xy_range: config.scene.xy_range,
+    };
+    let mut pose_rng = ChaCha8Rng::seed_from_u64(seed ^ POSE_SALT);
+    let pose = vantage_sim::sample_object_pose(&mesh, &mut pose_rng, &sampling).map_err(|e| setup(&e))?;
+    let scene = Scene { object_name: object.to_string(), object: mesh, object_pose: pose, table: TableSpec::default() };
+    let sphere = Viewsphere {
+        centre: scene.viewsphere_centre(),
+        radius: config.scene.radius,
+        max_polar: config.scene.max_polar_deg.to_radians(),
+    };
+    let mut start_rng = ChaCha8Rng::seed_from_u64(seed ^ START_SALT);
+    let start = sample_start(robot, &sphere, &mut start_rng).map_err(|e| setup(&e))?;
+    Ok((scene, sphere, start))
 }
 
 /// Runs one whole in-process episode of `object` and `seed` with `policy`.

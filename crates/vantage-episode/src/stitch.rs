@@ -82,7 +82,7 @@ impl Stitcher {
         let view = self.views;
         let err = |message: String| StitchError::View { view, message };
         let world = view_camera.transformed(world_from_camera);
-        self.fusion.insert(&world);
+        self.fusion.insert(&world).map_err(|e| err(e.to_string()))?;
         let fused = self.fusion.cloud();
         let split = split_table(&fused, &self.config.table).map_err(|e| err(e.to_string()))?;
         if self.unexplored.is_none() {

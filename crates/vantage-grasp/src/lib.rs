@@ -10,6 +10,9 @@
 //!
 //! Frames: the world has `z` up with the table top at `z = 0`; a grasp pose is
 //! world <- TCP, the TCP frame being described on [`GripperGeometry`].
+//!
+//! The pair search alone is [`score_pairs`]. Downsampling and normal estimation are
+//! local stand-ins (private module `surface`) for the `vantage-perception` versions.
 
 mod gripper;
 mod pairs;

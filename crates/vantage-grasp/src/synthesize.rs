@@ -112,7 +112,7 @@ struct Contacts {
 /// 2. Every pair of usable contacts between `min_width` and `opening - 2 *
 ///    finger_clearance` apart (found with a uniform grid, not all pairs) is scored
 ///    with [`pair_quality`](crate::pair_quality); the `max_candidates` best at or
-///    above `quality_threshold` are kept.
+///    above `quality_threshold` are kept (see [`score_pairs`](crate::score_pairs)).
 /// 3. From the best pair down, the gripper (pads at `±(width / 2 + finger_clearance)`)
 ///    is placed at `approach_samples` approach directions around the grasp axis and its
 ///    boxes are checked against the downsampled object (the closing region between the

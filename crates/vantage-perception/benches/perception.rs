@@ -12,8 +12,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use vantage_core::{Cloud, Intrinsics, Point, Pose};
 use vantage_perception::{
-    Fusion, NormalParams, RansacParams, UnexploredParams, UnexploredRegion, estimate_normals, segment_plane,
-    voxel_downsample,
+    Fusion, NormalParams, RansacParams, UnexploredParams, UnexploredRegion, estimate_normals,
+    segment_plane, voxel_downsample,
 };
 
 /// Camera 0.5 m above the table centre looking straight down.
@@ -46,10 +46,16 @@ fn view_camera() -> Cloud {
 fn sphere(n: usize) -> Vec<Point> {
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     (0..n)
-        .map(|_| loop {
-            let v = Vector3::<f32>::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
-            if v.norm() > 0.1 && v.norm() <= 1.0 {
-                break Point::from(v.normalize() * 0.08);
+        .map(|_| {
+            loop {
+                let v = Vector3::<f32>::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
+                if v.norm() > 0.1 && v.norm() <= 1.0 {
+                    break Point::from(v.normalize() * 0.08);
+                }
             }
         })
         .collect()
@@ -67,32 +73,66 @@ fn benches(c: &mut Criterion) {
 
     let mut fusion = Fusion::default();
     for dz in [0.0, 0.002, 0.004] {
-        fusion.insert(&world.transformed(&Pose::translation(0.0, 0.0, dz))).expect("finite view");
+        fusion
+            .insert(&world.transformed(&Pose::translation(0.0, 0.0, dz)))
+            .expect("finite view");
     }
     g.bench_function("fusion_insert_640x480_into_3_views", |b| {
-        b.iter_batched(|| fusion.clone(), |mut f| f.insert(black_box(&world)).map(|_| f.len()), BatchSize::LargeInput)
+        b.iter_batched(
+            || fusion.clone(),
+            |mut f| f.insert(black_box(&world)).map(|_| f.len()),
+            BatchSize::LargeInput,
+        )
     });
 
     let ball = sphere(18_700);
     g.bench_function("normals_18k_k30_r15mm", |b| {
-        b.iter(|| estimate_normals(black_box(&ball), &NormalParams { k: 30, radius: 0.015 }).map(|n| n.len()))
+        b.iter(|| {
+            estimate_normals(
+                black_box(&ball),
+                &NormalParams {
+                    k: 30,
+                    radius: 0.015,
+                },
+            )
+            .map(|n| n.len())
+        })
     });
 
     g.bench_function("ransac_1000_307k_subsampled", |b| {
-        b.iter(|| segment_plane(black_box(&world.points), &RansacParams::default()).map(|f| f.inliers.len()))
+        b.iter(|| {
+            segment_plane(black_box(&world.points), &RansacParams::default())
+                .map(|f| f.inliers.len())
+        })
     });
 
     let object = Cloud {
-        points: world.points.iter().filter(|p| p.z > 0.006).copied().collect(),
+        points: world
+            .points
+            .iter()
+            .filter(|p| p.z > 0.006)
+            .copied()
+            .collect(),
     };
-    let region = UnexploredRegion::init(&object, &UnexploredParams::default()).expect("valid object");
-    g.bench_function(format!("unexplored_carve_{}_virtual_307k_view", region.len()), |b| {
-        b.iter_batched(|| region.clone(), |mut r| r.carve(black_box(&camera), &camera_pose()), BatchSize::LargeInput)
-    });
+    let region =
+        UnexploredRegion::init(&object, &UnexploredParams::default()).expect("valid object");
+    g.bench_function(
+        format!("unexplored_carve_{}_virtual_307k_view", region.len()),
+        |b| {
+            b.iter_batched(
+                || region.clone(),
+                |mut r| r.carve(black_box(&camera), &camera_pose()),
+                BatchSize::LargeInput,
+            )
+        },
+    );
 
     g.sample_size(10);
     g.bench_function("ransac_1000_307k_full_scoring", |b| {
-        let p = RansacParams { score_sample: 0, ..Default::default() };
+        let p = RansacParams {
+            score_sample: 0,
+            ..Default::default()
+        };
         b.iter(|| segment_plane(black_box(&world.points), &p).map(|f| f.inliers.len()))
     });
     g.finish();

@@ -24,7 +24,8 @@ pub(crate) fn smallest_eigen(a: &[[f64; 3]; 3]) -> ([f64; 3], Vector3<f64>) {
         // A multiple of the identity: every vector is an eigenvector.
         return ([q * scale; 3], Vector3::z());
     }
-    let det = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02);
+    let det = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02)
+        + b02 * (b01 * b12 - b11 * b02);
     let r = (det / (2.0 * p * p * p)).clamp(-1.0, 1.0);
     let phi = r.acos() / 3.0;
     let l2 = q + 2.0 * p * phi.cos();
@@ -35,7 +36,11 @@ pub(crate) fn smallest_eigen(a: &[[f64; 3]; 3]) -> ([f64; 3], Vector3<f64>) {
         Vector3::new(m[0][1], m[1][1] - l0, m[1][2]),
         Vector3::new(m[0][2], m[1][2], m[2][2] - l0),
     ];
-    let crosses = [rows[0].cross(&rows[1]), rows[0].cross(&rows[2]), rows[1].cross(&rows[2])];
+    let crosses = [
+        rows[0].cross(&rows[1]),
+        rows[0].cross(&rows[2]),
+        rows[1].cross(&rows[2]),
+    ];
     let best = crosses
         .iter()
         .max_by(|x, y| x.norm_squared().total_cmp(&y.norm_squared()))
@@ -58,7 +63,11 @@ pub(crate) fn smallest_eigen(a: &[[f64; 3]; 3]) -> ([f64; 3], Vector3<f64>) {
             Vector3::z()
         };
         let c = row.cross(&axis);
-        if c.norm_squared() > 0.0 { c.normalize() } else { Vector3::z() }
+        if c.norm_squared() > 0.0 {
+            c.normalize()
+        } else {
+            Vector3::z()
+        }
     };
     ([l0 * scale, l1 * scale, l2 * scale], v)
 }
@@ -74,23 +83,43 @@ mod tests {
     fn matches_known_decompositions() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         for case in 0..500 {
-            let axis = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), 1.0);
+            let axis = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                1.0,
+            );
             let rot = Rotation3::from_scaled_axis(axis.normalize() * rng.random_range(0.0..3.0));
-            let mut ev = [rng.random_range(0.0..1e-4), rng.random_range(1e-3..1.0), rng.random_range(1e-3..1.0)];
+            let mut ev = [
+                rng.random_range(0.0..1e-4),
+                rng.random_range(1e-3..1.0),
+                rng.random_range(1e-3..1.0),
+            ];
             if case % 5 == 0 {
                 ev[2] = ev[1]; // repeated larger eigenvalue
             }
-            let a = rot.matrix() * Matrix3::from_diagonal(&Vector3::from(ev)) * rot.matrix().transpose();
-            let arr = [[a[(0, 0)], a[(0, 1)], a[(0, 2)]], [a[(1, 0)], a[(1, 1)], a[(1, 2)]], [a[(2, 0)], a[(2, 1)], a[(2, 2)]]];
+            let a = rot.matrix()
+                * Matrix3::from_diagonal(&Vector3::from(ev))
+                * rot.matrix().transpose();
+            let arr = [
+                [a[(0, 0)], a[(0, 1)], a[(0, 2)]],
+                [a[(1, 0)], a[(1, 1)], a[(1, 2)]],
+                [a[(2, 0)], a[(2, 1)], a[(2, 2)]],
+            ];
             let (vals, v) = smallest_eigen(&arr);
             let mut sorted = ev;
             sorted.sort_by(f64::total_cmp);
             for (got, want) in vals.iter().zip(sorted) {
                 // The trigonometric solution loses ~half the digits on repeated roots.
-                assert!((got - want).abs() < 1e-7, "case {case}: eigenvalues {vals:?} vs {sorted:?}, axis {axis:?}");
+                assert!(
+                    (got - want).abs() < 1e-7,
+                    "case {case}: eigenvalues {vals:?} vs {sorted:?}, axis {axis:?}"
+                );
             }
             let expected = rot.matrix().column(0).into_owned();
-            assert!(v.dot(&expected).abs() > 1.0 - 1e-6, "case {case}: vector {v:?} vs {expected:?}, values {ev:?}");
+            assert!(
+                v.dot(&expected).abs() > 1.0 - 1e-6,
+                "case {case}: vector {v:?} vs {expected:?}, values {ev:?}"
+            );
         }
     }
 
@@ -101,7 +130,10 @@ mod tests {
         assert_eq!(v, Vector3::z());
         // Rank one (points on a line along x): the smallest eigenspace is the y-z plane.
         let (vals, v) = smallest_eigen(&[[2.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]);
-        assert!(vals[0].abs() < 1e-7 && vals[1].abs() < 1e-7 && (vals[2] - 2.0).abs() < 1e-7, "{vals:?}");
+        assert!(
+            vals[0].abs() < 1e-7 && vals[1].abs() < 1e-7 && (vals[2] - 2.0).abs() < 1e-7,
+            "{vals:?}"
+        );
         assert!((v.norm() - 1.0).abs() < 1e-12 && v.x.abs() < 1e-12);
     }
 }

@@ -20,7 +20,9 @@ pub enum PerceptionError {
         index: usize,
     },
     /// A point lies too far from the origin for the voxel key to represent it.
-    #[error("point {index} is outside the voxel key range (|coordinate| / voxel must be below {limit})")]
+    #[error(
+        "point {index} is outside the voxel key range (|coordinate| / voxel must be below {limit})"
+    )]
     OutOfVoxelRange {
         /// Index of the offending point in the input.
         index: usize,
@@ -42,7 +44,9 @@ pub enum PerceptionError {
         iterations: u32,
     },
     /// The refitted table plane tilts more than allowed.
-    #[error("the table plane tilts {tilt} rad from horizontal, more than the allowed {max_tilt} rad")]
+    #[error(
+        "the table plane tilts {tilt} rad from horizontal, more than the allowed {max_tilt} rad"
+    )]
     PlaneTooTilted {
         /// Angle between the plane normal and world z, radians.
         tilt: f32,

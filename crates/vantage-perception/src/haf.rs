@@ -41,13 +41,18 @@ impl HafGrid {
     pub fn covering(object: &Cloud) -> Option<HafGrid> {
         let (lo, hi) = object.bounds()?;
         let side = (hi.x - lo.x).max(hi.y - lo.y);
-        (side > 0.0 && side.is_finite())
-            .then(|| HafGrid { centre_xy: ((lo.x + hi.x) * 0.5, (lo.y + hi.y) * 0.5), side })
+        (side > 0.0 && side.is_finite()).then(|| HafGrid {
+            centre_xy: ((lo.x + hi.x) * 0.5, (lo.y + hi.y) * 0.5),
+            side,
+        })
     }
 
     /// The same centre with the side multiplied by `factor`.
     pub fn scaled(&self, factor: f32) -> HafGrid {
-        HafGrid { centre_xy: self.centre_xy, side: self.side * factor }
+        HafGrid {
+            centre_xy: self.centre_xy,
+            side: self.side * factor,
+        }
     }
 
     /// The cell (`iy * 5 + ix`) of a point, or `None` outside the grid.
@@ -160,14 +165,21 @@ impl<'de> Deserialize<'de> for State {
 /// assert_eq!(s.viewpoint(), (0.3, -0.1));
 /// assert_eq!(s.object().iter().cloned().fold(0.0, f32::max), 1.0);
 /// ```
-pub fn state_vector(object: &Cloud, unexplored: &Cloud, rel_azimuth: f64, rel_polar: f64) -> Option<State> {
+pub fn state_vector(
+    object: &Cloud,
+    unexplored: &Cloud,
+    rel_azimuth: f64,
+    rel_polar: f64,
+) -> Option<State> {
     let grid = HafGrid::covering(object)?;
     let object_h = grid.max_heights(&object.points);
     let height = object_h.iter().fold(0.0f32, |m, &v| m.max(v));
-    if !(height > 0.0) {
+    if height <= 0.0 {
         return None;
     }
-    let unexplored_h = grid.scaled(UNEXPLORED_GRID_SCALE).max_heights(&unexplored.points);
+    let unexplored_h = grid
+        .scaled(UNEXPLORED_GRID_SCALE)
+        .max_heights(&unexplored.points);
     let mut s = [0.0f32; STATE_LEN];
     for (dst, h) in s.iter_mut().zip(object_h.iter().chain(&unexplored_h)) {
         *dst = h / height;
@@ -192,10 +204,14 @@ mod tests {
                 side: rng.random_range(0.05..0.4),
             };
             let cell = grid.side / 5.0;
-            let (x0, y0) = (grid.centre_xy.0 - grid.side / 2.0, grid.centre_xy.1 - grid.side / 2.0);
+            let (x0, y0) = (
+                grid.centre_xy.0 - grid.side / 2.0,
+                grid.centre_xy.1 - grid.side / 2.0,
+            );
             // Cell heights: a third of the cells empty.
-            let heights: [Option<f32>; 25] =
-                std::array::from_fn(|_| rng.random_bool(0.66).then(|| rng.random_range(0.001..0.3)));
+            let heights: [Option<f32>; 25] = std::array::from_fn(|_| {
+                rng.random_bool(0.66).then(|| rng.random_range(0.001..0.3))
+            });
             let mut pts = Vec::new();
             for (c, h) in heights.iter().enumerate() {
                 let Some(h) = *h else { continue };
@@ -204,7 +220,11 @@ mod tests {
                 let mut at = |z: f32| {
                     let fx = rng.random_range(0.05..0.95);
                     let fy = rng.random_range(0.05..0.95);
-                    Point::new(x0 + (ix as f32 + fx) * cell, y0 + (iy as f32 + fy) * cell, z)
+                    Point::new(
+                        x0 + (ix as f32 + fx) * cell,
+                        y0 + (iy as f32 + fy) * cell,
+                        z,
+                    )
                 };
                 pts.push(at(h));
                 for _ in 0..extra {
@@ -218,7 +238,11 @@ mod tests {
             let got = haf(&pts, &grid);
             for c in 0..25 {
                 let want = heights[c].map_or(0.0, |h| h / top);
-                assert!((got[c] - want).abs() < 1e-6, "seed {seed}: grid {grid:?}, heights {heights:?}: cell {c} {} vs {want}", got[c]);
+                assert!(
+                    (got[c] - want).abs() < 1e-6,
+                    "seed {seed}: grid {grid:?}, heights {heights:?}: cell {c} {} vs {want}",
+                    got[c]
+                );
             }
         }
     }
@@ -227,38 +251,77 @@ mod tests {
     fn covering_grid_contains_every_point() {
         for seed in 0..20u64 {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let (sx, sy) = (rng.random_range(0.01..0.3f32), rng.random_range(0.01..0.3f32));
-            let (cx, cy) = (rng.random_range(-1.0..1.0f32), rng.random_range(-1.0..1.0f32));
+            let (sx, sy) = (
+                rng.random_range(0.01..0.3f32),
+                rng.random_range(0.01..0.3f32),
+            );
+            let (cx, cy) = (
+                rng.random_range(-1.0..1.0f32),
+                rng.random_range(-1.0..1.0f32),
+            );
             let cloud = Cloud {
                 points: (0..200)
-                    .map(|_| Point::new(cx + rng.random_range(-sx..=sx), cy + rng.random_range(-sy..=sy), rng.random_range(0.0..0.2)))
+                    .map(|_| {
+                        Point::new(
+                            cx + rng.random_range(-sx..=sx),
+                            cy + rng.random_range(-sy..=sy),
+                            rng.random_range(0.0..0.2),
+                        )
+                    })
                     .collect(),
             };
             let grid = HafGrid::covering(&cloud).unwrap();
             let (lo, hi) = cloud.bounds().unwrap();
             let ctx = format!("seed {seed}: centre ({cx}, {cy}), half ({sx}, {sy}), grid {grid:?}");
-            assert!((grid.side - (hi.x - lo.x).max(hi.y - lo.y)).abs() < 1e-6, "{ctx}");
-            assert!(cloud.points.iter().all(|p| grid.cell_of(p).is_some()), "{ctx}");
+            assert!(
+                (grid.side - (hi.x - lo.x).max(hi.y - lo.y)).abs() < 1e-6,
+                "{ctx}"
+            );
+            assert!(
+                cloud.points.iter().all(|p| grid.cell_of(p).is_some()),
+                "{ctx}"
+            );
             // Corners of the bounds land in the corner cells along the longer axis.
             let wide = hi.x - lo.x >= hi.y - lo.y;
             let first = grid.cell_of(&lo).unwrap();
-            assert!(if wide { first % 5 == 0 } else { first / 5 == 0 }, "{ctx}: {first}");
+            assert!(
+                if wide {
+                    first.is_multiple_of(5)
+                } else {
+                    first / 5 == 0
+                },
+                "{ctx}: {first}"
+            );
         }
         assert_eq!(HafGrid::covering(&Cloud::new()), None);
-        assert_eq!(HafGrid::covering(&Cloud { points: vec![Point::new(1.0, 1.0, 1.0); 3] }), None);
+        assert_eq!(
+            HafGrid::covering(&Cloud {
+                points: vec![Point::new(1.0, 1.0, 1.0); 3]
+            }),
+            None
+        );
     }
 
     #[test]
     fn state_vector_layout_and_normalisation() {
         // Object: 0.1 x 0.1 square, 0.2 tall at its centre cell, 0.1 elsewhere.
-        let mut object = vec![Point::new(-0.05, -0.05, 0.1), Point::new(0.05, 0.05, 0.1), Point::new(0.0, 0.0, 0.2)];
+        let mut object = vec![
+            Point::new(-0.05, -0.05, 0.1),
+            Point::new(0.05, 0.05, 0.1),
+            Point::new(0.0, 0.0, 0.2),
+        ];
         object.push(Point::new(0.04, -0.04, 0.0));
         let object = Cloud { points: object };
         // Unexplored: one point inside the 1.5x grid but outside the object grid, one outside both.
-        let unexplored = Cloud { points: vec![Point::new(0.07, 0.0, 0.15), Point::new(0.2, 0.0, 0.3)] };
+        let unexplored = Cloud {
+            points: vec![Point::new(0.07, 0.0, 0.15), Point::new(0.2, 0.0, 0.3)],
+        };
         let s = state_vector(&object, &unexplored, 0.5, -0.25).unwrap();
         assert_eq!(s.object()[12], 1.0);
-        assert_eq!((s.object()[0], s.object()[24], s.object()[4]), (0.5, 0.5, 0.0));
+        assert_eq!(
+            (s.object()[0], s.object()[24], s.object()[4]),
+            (0.5, 0.5, 0.0)
+        );
         // 1.5x grid: side 0.15, cells 0.03; x = 0.07 is in column 4, y = 0 in row 2.
         let mut want = [0.0f32; 25];
         want[2 * 5 + 4] = 0.75;
@@ -267,7 +330,9 @@ mod tests {
         let json = serde_json::to_string(&s).unwrap();
         assert_eq!(serde_json::from_str::<State>(&json).unwrap(), s);
         assert!(serde_json::from_str::<State>("[1.0, 2.0]").is_err());
-        let flat = Cloud { points: vec![Point::new(0.0, 0.0, 0.0), Point::new(0.1, 0.0, 0.0)] };
+        let flat = Cloud {
+            points: vec![Point::new(0.0, 0.0, 0.0), Point::new(0.1, 0.0, 0.0)],
+        };
         assert!(state_vector(&flat, &unexplored, 0.0, 0.0).is_none());
         assert!(state_vector(&Cloud::new(), &unexplored, 0.0, 0.0).is_none());
     }

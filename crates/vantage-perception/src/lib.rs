@@ -13,14 +13,18 @@ mod eigen;
 mod error;
 mod haf;
 mod normals;
+mod num;
 mod plane;
 mod unexplored;
 mod voxel;
 
 pub use error::PerceptionError;
-pub use haf::{HAF_CELLS, HAF_SIDE, HafGrid, STATE_LEN, State, UNEXPLORED_GRID_SCALE, haf, state_vector};
+pub use haf::{
+    HAF_CELLS, HAF_SIDE, HafGrid, STATE_LEN, State, UNEXPLORED_GRID_SCALE, haf, state_vector,
+};
 pub use normals::{
-    NormalEstimate, NormalParams, PointGrid, estimate_normals, orient_normals_outward, orient_normals_towards,
+    NormalEstimate, NormalParams, PointGrid, estimate_normals, orient_normals_outward,
+    orient_normals_towards,
 };
 pub use plane::{PlaneFit, RansacParams, Roi, TableParams, TableSplit, segment_plane, split_table};
 pub use unexplored::{UnexploredParams, UnexploredRegion};

@@ -25,9 +25,13 @@ pub struct PointGrid {
     inv_cell: f32,
     origin: Point,
     dims: [usize; 3],
-    /// `starts[c]..starts[c + 1]` are cell `c`'s entries of `sorted` / `ids`.
+    /// `starts[c]..starts[c + 1]` are cell `c`'s entries of `xs`, `ys`, `zs`, `ids`.
     starts: Vec<u32>,
-    sorted: Vec<Point>,
+    /// The points' coordinates in cell order (flat arrays for vectorized distances).
+    xs: Vec<f32>,
+    ys: Vec<f32>,
+    zs: Vec<f32>,
+    /// The points' indices in the input, in cell order.
     ids: Vec<u32>,
 }
 
@@ -60,13 +64,16 @@ impl PointGrid {
             });
         }
         let (lo, hi) = match points.first() {
-            Some(&first) => points.iter().fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p))),
+            Some(&first) => points
+                .iter()
+                .fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p))),
             None => (Point::origin(), Point::origin()),
         };
         let limit = MIN_CELL_LIMIT + CELLS_PER_POINT * points.len() as u128;
         let mut cell = cell;
         let dims = loop {
-            let dims: [f64; 3] = std::array::from_fn(|a| (f64::from(hi[a] - lo[a]) / f64::from(cell)).floor() + 1.0);
+            let dims: [f64; 3] =
+                std::array::from_fn(|a| (f64::from(hi[a] - lo[a]) / f64::from(cell)).floor() + 1.0);
             let total = dims[0] * dims[1] * dims[2];
             if total <= limit as f64 {
                 break dims.map(|d| d as usize);
@@ -88,15 +95,24 @@ impl PointGrid {
             starts[c + 1] += starts[c];
         }
         let mut fill = starts.clone();
-        let mut sorted = vec![Point::origin(); points.len()];
         let mut ids = vec![0u32; points.len()];
-        for (i, (&c, p)) in cells.iter().zip(points).enumerate() {
+        for (i, &c) in cells.iter().enumerate() {
             let slot = &mut fill[c as usize];
-            sorted[*slot as usize] = *p;
             ids[*slot as usize] = i as u32;
             *slot += 1;
         }
-        Ok(Self { cell, inv_cell, origin: lo, dims, starts, sorted, ids })
+        let coord = |a: usize| ids.iter().map(|&i| points[i as usize][a]).collect();
+        Ok(Self {
+            cell,
+            inv_cell,
+            origin: lo,
+            dims,
+            starts,
+            xs: coord(0),
+            ys: coord(1),
+            zs: coord(2),
+            ids,
+        })
     }
 
     /// The cell edge actually used, metres (at least the requested one).
@@ -123,10 +139,48 @@ impl PointGrid {
 
     /// As [`PointGrid::for_each_within`], also passing the squared distance.
     pub fn for_each_within_d2(&self, p: &Point, r: f32, mut f: impl FnMut(usize, f32)) {
-        if !(r >= 0.0) || self.ids.is_empty() || !p.iter().all(|c| c.is_finite()) {
+        let r2 = r * r;
+        self.for_each_range(p, r, |range| {
+            for i in range {
+                let d2 = self.dist2(i, p);
+                if d2 <= r2 {
+                    f(self.ids[i] as usize, d2);
+                }
+            }
+        });
+    }
+
+    /// Replaces `out` with `(squared distance, index)` of every point within `r` of `p`.
+    ///
+    /// Branch-free over the candidates, which makes it several times faster than
+    /// [`PointGrid::for_each_within_d2`] when many candidates fail the distance test.
+    pub(crate) fn collect_within(&self, p: &Point, r: f32, out: &mut Vec<(f32, u32)>) {
+        out.clear();
+        let r2 = r * r;
+        self.for_each_range(p, r, |range| {
+            let mut len = out.len();
+            out.resize(len + range.len(), (0.0, 0));
+            for i in range {
+                let d2 = self.dist2(i, p);
+                out[len] = (d2, self.ids[i]);
+                len += usize::from(d2 <= r2);
+            }
+            out.truncate(len);
+        });
+    }
+
+    #[inline]
+    fn dist2(&self, i: usize, p: &Point) -> f32 {
+        let (dx, dy, dz) = (self.xs[i] - p.x, self.ys[i] - p.y, self.zs[i] - p.z);
+        dx * dx + dy * dy + dz * dz
+    }
+
+    /// Calls `f` with each contiguous range of entries of the cells overlapping the box
+    /// `p ± r`.
+    fn for_each_range(&self, p: &Point, r: f32, mut f: impl FnMut(std::ops::Range<usize>)) {
+        if r.is_nan() || r < 0.0 || self.ids.is_empty() || !p.iter().all(|c| c.is_finite()) {
             return;
         }
-        let r2 = r * r;
         let mut lo = [0usize; 3];
         let mut hi = [0usize; 3];
         for a in 0..3 {
@@ -144,11 +198,8 @@ impl PointGrid {
                 let row = (z * self.dims[1] + y) * self.dims[0];
                 let start = self.starts[row + lo[0]] as usize;
                 let end = self.starts[row + hi[0] + 1] as usize;
-                for (q, &id) in self.sorted[start..end].iter().zip(&self.ids[start..end]) {
-                    let d2 = (q - p).norm_squared();
-                    if d2 <= r2 {
-                        f(id as usize, d2);
-                    }
+                if start < end {
+                    f(start..end);
                 }
             }
         }
@@ -166,7 +217,10 @@ pub struct NormalParams {
 
 impl Default for NormalParams {
     fn default() -> Self {
-        Self { k: 10, radius: 0.015 }
+        Self {
+            k: 10,
+            radius: 0.015,
+        }
     }
 }
 
@@ -205,21 +259,38 @@ impl NormalEstimate {
 /// let normals = estimate_normals(&pts, &NormalParams::default()).unwrap();
 /// assert!(normals.iter().all(|n| n.normal.z.abs() > 0.999 && n.neighbours == 10));
 /// ```
-pub fn estimate_normals(points: &[Point], params: &NormalParams) -> Result<Vec<NormalEstimate>, PerceptionError> {
+pub fn estimate_normals(
+    points: &[Point],
+    params: &NormalParams,
+) -> Result<Vec<NormalEstimate>, PerceptionError> {
     if params.k == 0 {
-        return Err(PerceptionError::InvalidParameter { name: "k", value: 0.0, expected: "at least 1" });
+        return Err(PerceptionError::InvalidParameter {
+            name: "k",
+            value: 0.0,
+            expected: "at least 1",
+        });
     }
     positive("radius", params.radius)?;
-    let grid = PointGrid::new(points, params.radius)?;
-    let mut near: Vec<(f32, u32)> = Vec::with_capacity(64);
+    // Cells of half the radius: the visited boxes hug the query ball more tightly.
+    let grid = PointGrid::new(points, params.radius * 0.5)?;
+    let mut near: Vec<(f32, u32)> = Vec::with_capacity(256);
+    // When a smaller ball already holds k points, the k nearest are all inside it, so
+    // each query first tries a ball slightly larger than the previous query's k-th
+    // neighbour distance and falls back to the full radius only when it holds fewer
+    // than k points. The result is exact; only the work depends on the guess.
+    let mut guess = params.radius;
     Ok(points
         .iter()
         .map(|p| {
-            near.clear();
-            grid.for_each_within_d2(p, params.radius, |i, d2| near.push((d2, i as u32)));
-            if near.len() > params.k {
+            grid.collect_within(p, guess, &mut near);
+            if near.len() < params.k && guess < params.radius {
+                grid.collect_within(p, params.radius, &mut near);
+            }
+            if near.len() >= params.k {
                 near.select_nth_unstable_by(params.k - 1, |a, b| a.0.total_cmp(&b.0));
                 near.truncate(params.k);
+                let kth = near[params.k - 1].0.sqrt();
+                guess = (kth * 1.25).min(params.radius);
             }
             estimate_one(points, p, &near)
         })
@@ -230,7 +301,11 @@ pub fn estimate_normals(points: &[Point], params: &NormalParams) -> Result<Vec<N
 fn estimate_one(points: &[Point], p: &Point, near: &[(f32, u32)]) -> NormalEstimate {
     let count = near.len() as u32;
     if count < 3 {
-        return NormalEstimate { normal: Vector3::zeros(), curvature: 0.0, neighbours: count };
+        return NormalEstimate {
+            normal: Vector3::zeros(),
+            curvature: 0.0,
+            neighbours: count,
+        };
     }
     // Offsets from the query point keep the f32 sums well conditioned.
     let mut s = [0.0f32; 3];
@@ -251,19 +326,34 @@ fn estimate_one(points: &[Point], p: &Point, near: &[(f32, u32)]) -> NormalEstim
     let m = s.map(|v| f64::from(v) * inv);
     let c = |k: usize, a: usize, b: usize| f64::from(ss[k]) * inv - m[a] * m[b];
     let (c01, c02, c12) = (c(1, 0, 1), c(2, 0, 2), c(4, 1, 2));
-    let cov = [[c(0, 0, 0), c01, c02], [c01, c(3, 1, 1), c12], [c02, c12, c(5, 2, 2)]];
+    let cov = [
+        [c(0, 0, 0), c01, c02],
+        [c01, c(3, 1, 1), c12],
+        [c02, c12, c(5, 2, 2)],
+    ];
     let (vals, v) = smallest_eigen(&cov);
     let vals = vals.map(|l| l.max(0.0));
     let total = vals[0] + vals[1] + vals[2];
-    let curvature = if total > 0.0 { (vals[0] / total) as f32 } else { 0.0 };
-    NormalEstimate { normal: v.cast::<f32>(), curvature, neighbours: count }
+    let curvature = if total > 0.0 {
+        (vals[0] / total) as f32
+    } else {
+        0.0
+    };
+    NormalEstimate {
+        normal: v.cast::<f32>(),
+        curvature,
+        neighbours: count,
+    }
 }
 
 fn check_lengths(points: &[Point], normals: &[NormalEstimate]) -> Result<(), PerceptionError> {
     if points.len() == normals.len() {
         Ok(())
     } else {
-        Err(PerceptionError::LengthMismatch { points: points.len(), normals: normals.len() })
+        Err(PerceptionError::LengthMismatch {
+            points: points.len(),
+            normals: normals.len(),
+        })
     }
 }
 
@@ -333,7 +423,11 @@ mod tests {
 
     fn unit(rng: &mut ChaCha8Rng) -> Vector3<f32> {
         loop {
-            let v = Vector3::<f32>::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            let v = Vector3::<f32>::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
             let n = v.norm();
             if n > 0.1 && n <= 1.0 {
                 return v / n;
@@ -347,9 +441,14 @@ mod tests {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let n = rng.random_range(1..3000);
             // Odd seeds: a sparse, wide cloud with a tiny cell, which forces coarsening.
-            let (half, cell) = if seed % 2 == 1 { (50.0, 0.001) } else { (0.2, rng.random_range(0.005..0.05)) };
-            let pts: Vec<Point> =
-                (0..n).map(|_| Point::from(unit(&mut rng) * rng.random_range(0.0..half))).collect();
+            let (half, cell) = if seed % 2 == 1 {
+                (50.0, 0.001)
+            } else {
+                (0.2, rng.random_range(0.005..0.05))
+            };
+            let pts: Vec<Point> = (0..n)
+                .map(|_| Point::from(unit(&mut rng) * rng.random_range(0.0..half)))
+                .collect();
             let grid = PointGrid::new(&pts, cell).unwrap();
             assert!(grid.cell() >= cell && grid.len() == n);
             for q in 0..50 {
@@ -358,8 +457,13 @@ mod tests {
                 let mut got = Vec::new();
                 grid.for_each_within(&p, r, |i| got.push(i));
                 got.sort_unstable();
-                let want: Vec<usize> = (0..n).filter(|&i| (pts[i] - p).norm_squared() <= r * r).collect();
-                assert_eq!(got, want, "seed {seed}: n {n}, cell {cell}, query {p:?}, r {r}");
+                let want: Vec<usize> = (0..n)
+                    .filter(|&i| (pts[i] - p).norm_squared() <= r * r)
+                    .collect();
+                assert_eq!(
+                    got, want,
+                    "seed {seed}: n {n}, cell {cell}, query {p:?}, r {r}"
+                );
             }
         }
         let grid = PointGrid::new(&[], 0.01).unwrap();
@@ -373,13 +477,24 @@ mod tests {
     fn sphere_normals_point_outward() {
         for seed in 0..4u64 {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let centre = Point::new(rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3), rng.random_range(0.0..0.3));
+            let centre = Point::new(
+                rng.random_range(-0.3..0.3),
+                rng.random_range(-0.3..0.3),
+                rng.random_range(0.0..0.3),
+            );
             let radius = rng.random_range(0.04..0.08);
             let n = 6000;
             let pts: Vec<Point> = (0..n)
                 .map(|_| centre + unit(&mut rng) * (radius + rng.random_range(-0.0005..0.0005)))
                 .collect();
-            let mut normals = estimate_normals(&pts, &NormalParams { k: 30, radius: 0.015 }).unwrap();
+            let mut normals = estimate_normals(
+                &pts,
+                &NormalParams {
+                    k: 30,
+                    radius: 0.015,
+                },
+            )
+            .unwrap();
             orient_normals_outward(&pts, &mut normals, &centre).unwrap();
             let ctx = format!("seed {seed}: centre {centre:?}, radius {radius}");
             let worst = pts
@@ -387,7 +502,11 @@ mod tests {
                 .zip(&normals)
                 .map(|(p, e)| {
                     assert!(e.is_valid() && e.neighbours <= 30, "{ctx}: {e:?}");
-                    e.normal.dot(&(p - centre).normalize()).clamp(-1.0, 1.0).acos().to_degrees()
+                    e.normal
+                        .dot(&(p - centre).normalize())
+                        .clamp(-1.0, 1.0)
+                        .acos()
+                        .to_degrees()
                 })
                 .fold(0.0f32, f32::max);
             assert!(worst < 6.0, "{ctx}: worst normal error {worst} deg");
@@ -396,46 +515,99 @@ mod tests {
 
     #[test]
     fn plane_curvature_is_zero_and_corner_is_not() {
-        let pts: Vec<Point> = (0..400).map(|i| Point::new((i % 20) as f32 * 0.004, (i / 20) as f32 * 0.004, 0.0)).collect();
+        let pts: Vec<Point> = (0..400)
+            .map(|i| Point::new((i % 20) as f32 * 0.004, (i / 20) as f32 * 0.004, 0.0))
+            .collect();
         let e = estimate_normals(&pts, &NormalParams::default()).unwrap();
-        assert!(e.iter().all(|n| n.curvature < 1e-6 && n.normal.z.abs() > 0.9999));
+        assert!(
+            e.iter()
+                .all(|n| n.curvature < 1e-6 && n.normal.z.abs() > 0.9999)
+        );
         // A corner of three orthogonal faces is far from flat; by symmetry its normal is
         // the diagonal.
         let mut corner = Vec::new();
         for i in 0..6 {
             for j in 0..6 {
                 let (a, b) = (i as f32 * 0.002, j as f32 * 0.002);
-                corner.extend([Point::new(a, b, 0.0), Point::new(a, 0.0, b), Point::new(0.0, a, b)]);
+                corner.extend([
+                    Point::new(a, b, 0.0),
+                    Point::new(a, 0.0, b),
+                    Point::new(0.0, a, b),
+                ]);
             }
         }
-        let e = estimate_normals(&corner, &NormalParams { k: 60, radius: 0.03 }).unwrap();
+        let e = estimate_normals(
+            &corner,
+            &NormalParams {
+                k: 60,
+                radius: 0.03,
+            },
+        )
+        .unwrap();
         let diagonal = Vector3::new(1.0f32, 1.0, 1.0).normalize();
-        assert!(e[0].curvature > 0.1 && e[0].normal.dot(&diagonal).abs() > 0.9999, "{:?}", e[0]);
+        assert!(
+            e[0].curvature > 0.1 && e[0].normal.dot(&diagonal).abs() > 0.9999,
+            "{:?}",
+            e[0]
+        );
     }
 
     #[test]
     fn isolated_points_have_no_normal() {
-        let pts = [Point::origin(), Point::new(1.0, 0.0, 0.0), Point::new(1.001, 0.0, 0.0)];
+        let pts = [
+            Point::origin(),
+            Point::new(1.0, 0.0, 0.0),
+            Point::new(1.001, 0.0, 0.0),
+        ];
         let e = estimate_normals(&pts, &NormalParams::default()).unwrap();
-        assert_eq!(e[0], NormalEstimate { normal: Vector3::zeros(), curvature: 0.0, neighbours: 1 });
+        assert_eq!(
+            e[0],
+            NormalEstimate {
+                normal: Vector3::zeros(),
+                curvature: 0.0,
+                neighbours: 1
+            }
+        );
         assert!(!e[1].is_valid() && e[1].neighbours == 2);
         assert!(estimate_normals(&pts, &NormalParams { k: 0, radius: 0.01 }).is_err());
-        assert!(estimate_normals(&pts, &NormalParams { k: 5, radius: -0.01 }).is_err());
+        assert!(
+            estimate_normals(
+                &pts,
+                &NormalParams {
+                    k: 5,
+                    radius: -0.01
+                }
+            )
+            .is_err()
+        );
     }
 
     #[test]
     fn orientation_faces_the_viewpoint() {
         let mut rng = ChaCha8Rng::seed_from_u64(2);
-        let pts: Vec<Point> = (0..100).map(|_| Point::from(unit(&mut rng) * 0.1)).collect();
+        let pts: Vec<Point> = (0..100)
+            .map(|_| Point::from(unit(&mut rng) * 0.1))
+            .collect();
         let mut normals: Vec<NormalEstimate> = (0..100)
-            .map(|_| NormalEstimate { normal: unit(&mut rng), curvature: 0.0, neighbours: 10 })
+            .map(|_| NormalEstimate {
+                normal: unit(&mut rng),
+                curvature: 0.0,
+                neighbours: 10,
+            })
             .collect();
         let eye = Point::new(0.0, 0.0, 1.0);
         orient_normals_towards(&pts, &mut normals, &eye).unwrap();
-        assert!(pts.iter().zip(&normals).all(|(p, n)| n.normal.dot(&(eye - p)) >= 0.0));
+        assert!(
+            pts.iter()
+                .zip(&normals)
+                .all(|(p, n)| n.normal.dot(&(eye - p)) >= 0.0)
+        );
         assert_eq!(
             orient_normals_towards(&pts[1..], &mut normals, &eye),
-            Err(PerceptionError::LengthMismatch { points: 99, normals: 100 })
+            Err(PerceptionError::LengthMismatch {
+                points: 99,
+                normals: 100
+            })
         );
     }
 }

@@ -9,7 +9,8 @@ use crate::eigen::smallest_eigen;
 use crate::error::{PerceptionError, finite_points, positive};
 
 /// Parameters of [`segment_plane`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct RansacParams {
     /// Candidate planes drawn (each from 3 random points). Default 1000.
     pub iterations: u32,
@@ -29,7 +30,13 @@ pub struct RansacParams {
 
 impl Default for RansacParams {
     fn default() -> Self {
-        Self { iterations: 1000, distance: 0.005, seed: 0, probability: None, score_sample: 20_000 }
+        Self {
+            iterations: 1000,
+            distance: 0.005,
+            seed: 0,
+            probability: None,
+            score_sample: 20_000,
+        }
     }
 }
 
@@ -112,17 +119,22 @@ fn ransac(
     finite_points(points)?;
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
     // Score set as flat coordinate arrays (vectorizes well).
-    let (xs, ys, zs): (Vec<f32>, Vec<f32>, Vec<f32>) = if params.score_sample == 0 || params.score_sample >= n {
-        (points.iter().map(|p| p.x).collect(), points.iter().map(|p| p.y).collect(), points.iter().map(|p| p.z).collect())
-    } else {
-        let mut idx = rand::seq::index::sample(&mut rng, n, params.score_sample).into_vec();
-        idx.sort_unstable();
-        (
-            idx.iter().map(|&i| points[i].x).collect(),
-            idx.iter().map(|&i| points[i].y).collect(),
-            idx.iter().map(|&i| points[i].z).collect(),
-        )
-    };
+    let (xs, ys, zs): (Vec<f32>, Vec<f32>, Vec<f32>) =
+        if params.score_sample == 0 || params.score_sample >= n {
+            (
+                points.iter().map(|p| p.x).collect(),
+                points.iter().map(|p| p.y).collect(),
+                points.iter().map(|p| p.z).collect(),
+            )
+        } else {
+            let mut idx = rand::seq::index::sample(&mut rng, n, params.score_sample).into_vec();
+            idx.sort_unstable();
+            (
+                idx.iter().map(|&i| points[i].x).collect(),
+                idx.iter().map(|&i| points[i].y).collect(),
+                idx.iter().map(|&i| points[i].z).collect(),
+            )
+        };
     let m = xs.len();
     let t = params.distance;
     let mut best: Option<(Vector3<f32>, f32, usize)> = None;
@@ -140,7 +152,7 @@ fn ransac(
         let (a, b, c) = (points[i], points[j], points[k]);
         let cross = (b - a).cross(&(c - a));
         let len = cross.norm();
-        if !(len > 1e-12) {
+        if len.is_nan() || len <= 1e-12 {
             continue;
         }
         let normal = cross / len;
@@ -162,8 +174,14 @@ fn ransac(
     }
     let (normal, d, _) = best.ok_or(PerceptionError::NoPlane { iterations })?;
     let inliers = inliers_of(points, &normal, d, t);
-    let (normal, d) = refit(points, &inliers).filter(|(r, _)| r.dot(&normal) != 0.0).unwrap_or((normal, d));
-    let (normal, d) = if normal.z < 0.0 { (-normal, -d) } else { (normal, d) };
+    let (normal, d) = refit(points, &inliers)
+        .filter(|(r, _)| r.dot(&normal) != 0.0)
+        .unwrap_or((normal, d));
+    let (normal, d) = if normal.z < 0.0 {
+        (-normal, -d)
+    } else {
+        (normal, d)
+    };
     let inliers = inliers_of(points, &normal, d, t);
     Ok(PlaneFit { normal, d, inliers })
 }
@@ -193,7 +211,9 @@ fn refit(points: &[Point], sel: &[usize]) -> Option<(Vector3<f32>, f32)> {
         return None;
     }
     let inv = 1.0 / sel.len() as f64;
-    let mean = sel.iter().fold(Vector3::<f64>::zeros(), |s, &i| s + points[i].coords.cast::<f64>()) * inv;
+    let mean = sel.iter().fold(Vector3::<f64>::zeros(), |s, &i| {
+        s + points[i].coords.cast::<f64>()
+    }) * inv;
     let mut c = [[0.0f64; 3]; 3];
     for &i in sel {
         let v = points[i].coords.cast::<f64>() - mean;
@@ -212,7 +232,8 @@ fn refit(points: &[Point], sel: &[usize]) -> Option<(Vector3<f32>, f32)> {
 }
 
 /// A horizontal disc of the world's x-y plane.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Roi {
     /// Centre `(x, y)`, metres.
     pub centre_xy: (f32, f32),
@@ -221,7 +242,8 @@ pub struct Roi {
 }
 
 /// Parameters of [`split_table`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct TableParams {
     /// The plane search ([`RansacParams::default`]: 1000 iterations, 5 mm threshold).
     pub ransac: RansacParams,
@@ -236,7 +258,12 @@ pub struct TableParams {
 
 impl Default for TableParams {
     fn default() -> Self {
-        Self { ransac: RansacParams::default(), max_tilt: 15f32.to_radians(), margin: 0.006, roi: None }
+        Self {
+            ransac: RansacParams::default(),
+            max_tilt: 15f32.to_radians(),
+            margin: 0.006,
+            roi: None,
+        }
     }
 }
 
@@ -272,8 +299,13 @@ pub struct TableSplit {
 /// let split = split_table(&Cloud::from_points_lossy(pts), &TableParams::default()).unwrap();
 /// assert_eq!((split.table.len(), split.object.len()), (900, 50));
 /// ```
-pub fn split_table(cloud_world: &Cloud, params: &TableParams) -> Result<TableSplit, PerceptionError> {
-    if !(params.max_tilt.is_finite() && (0.0..=std::f32::consts::FRAC_PI_2).contains(&params.max_tilt)) {
+pub fn split_table(
+    cloud_world: &Cloud,
+    params: &TableParams,
+) -> Result<TableSplit, PerceptionError> {
+    if !(params.max_tilt.is_finite()
+        && (0.0..=std::f32::consts::FRAC_PI_2).contains(&params.max_tilt))
+    {
         return Err(PerceptionError::InvalidParameter {
             name: "max_tilt",
             value: f64::from(params.max_tilt),
@@ -298,12 +330,23 @@ pub fn split_table(cloud_world: &Cloud, params: &TableParams) -> Result<TableSpl
         }
     }
     let min_cos = params.max_tilt.cos();
-    let plane = ransac(&cloud_world.points, &params.ransac, |n| n.z.abs() >= min_cos)?;
+    let plane = ransac(&cloud_world.points, &params.ransac, |n| {
+        n.z.abs() >= min_cos
+    })?;
     let tilt = plane.normal.z.clamp(-1.0, 1.0).acos();
     if tilt > params.max_tilt {
-        return Err(PerceptionError::PlaneTooTilted { tilt, max_tilt: params.max_tilt });
+        return Err(PerceptionError::PlaneTooTilted {
+            tilt,
+            max_tilt: params.max_tilt,
+        });
     }
-    let table = Cloud { points: plane.inliers.iter().map(|&i| cloud_world.points[i]).collect() };
+    let table = Cloud {
+        points: plane
+            .inliers
+            .iter()
+            .map(|&i| cloud_world.points[i])
+            .collect(),
+    };
     let in_roi = |p: &Point| {
         params.roi.is_none_or(|r| {
             let (dx, dy) = (p.x - r.centre_xy.0, p.y - r.centre_xy.1);
@@ -318,7 +361,11 @@ pub fn split_table(cloud_world: &Cloud, params: &TableParams) -> Result<TableSpl
             .copied()
             .collect(),
     };
-    Ok(TableSplit { object, table, plane })
+    Ok(TableSplit {
+        object,
+        table,
+        plane,
+    })
 }
 
 #[cfg(test)]
@@ -329,7 +376,14 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     /// A noisy square patch of the plane through `origin` with normal `rot * z`.
-    fn noisy_plane(rng: &mut ChaCha8Rng, rot: &Rotation3<f32>, origin: Point, n: usize, half: f32, noise: f32) -> Vec<Point> {
+    fn noisy_plane(
+        rng: &mut ChaCha8Rng,
+        rot: &Rotation3<f32>,
+        origin: Point,
+        n: usize,
+        half: f32,
+        noise: f32,
+    ) -> Vec<Point> {
         (0..n)
             .map(|_| {
                 let local = Vector3::new(
@@ -346,25 +400,57 @@ mod tests {
     fn finds_noisy_tilted_table_with_its_inliers() {
         for seed in 0..6u64 {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let axis = Unit::new_normalize(Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), 0.0));
+            let axis = Unit::new_normalize(Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                0.0,
+            ));
             let tilt = rng.random_range(0.0..0.35f32);
             let rot = Rotation3::from_axis_angle(&axis, tilt);
-            let origin = Point::new(rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1));
+            let origin = Point::new(
+                rng.random_range(-0.1..0.1),
+                rng.random_range(-0.1..0.1),
+                rng.random_range(-0.1..0.1),
+            );
             let n_table = 6000;
             let mut pts = noisy_plane(&mut rng, &rot, origin, n_table, 0.4, 0.002);
             // Clutter well off the plane.
-            pts.extend((0..3000).map(|_| origin + rot * Vector3::new(rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1), rng.random_range(0.02..0.2))));
+            pts.extend((0..3000).map(|_| {
+                origin
+                    + rot
+                        * Vector3::new(
+                            rng.random_range(-0.1..0.1),
+                            rng.random_range(-0.1..0.1),
+                            rng.random_range(0.02..0.2),
+                        )
+            }));
             let ctx = format!("seed {seed}: axis {axis:?}, tilt {tilt}, origin {origin:?}");
             for score_sample in [0, 2000] {
-                let params = RansacParams { seed, score_sample, ..Default::default() };
+                let params = RansacParams {
+                    seed,
+                    score_sample,
+                    ..Default::default()
+                };
                 let fit = segment_plane(&pts, &params).unwrap();
                 let truth = rot * Vector3::z();
                 let truth = if truth.z < 0.0 { -truth } else { truth };
-                assert!(fit.normal.dot(&truth) > 1f32.to_radians().cos(), "{ctx}: normal {:?} vs {truth:?}", fit.normal);
-                assert!((fit.d + truth.dot(&origin.coords)).abs() < 1e-3, "{ctx}: d {}", fit.d);
+                assert!(
+                    fit.normal.dot(&truth) > 1f32.to_radians().cos(),
+                    "{ctx}: normal {:?} vs {truth:?}",
+                    fit.normal
+                );
+                assert!(
+                    (fit.d + truth.dot(&origin.coords)).abs() < 1e-3,
+                    "{ctx}: d {}",
+                    fit.d
+                );
                 assert!((fit.normal.norm() - 1.0).abs() < 1e-5, "{ctx}");
                 // Table points are the inliers, clutter is not.
-                assert_eq!(fit.inliers.len(), n_table, "{ctx}, score_sample {score_sample}");
+                assert_eq!(
+                    fit.inliers.len(),
+                    n_table,
+                    "{ctx}, score_sample {score_sample}"
+                );
                 assert!(fit.inliers.iter().all(|&i| i < n_table), "{ctx}");
                 assert!(fit.inliers.windows(2).all(|w| w[0] < w[1]), "{ctx}");
             }
@@ -374,25 +460,68 @@ mod tests {
     #[test]
     fn is_deterministic_and_stops_early_when_asked() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let pts = noisy_plane(&mut rng, &Rotation3::identity(), Point::origin(), 5000, 0.3, 0.001);
-        let p = RansacParams { seed: 9, ..Default::default() };
-        assert_eq!(segment_plane(&pts, &p).unwrap(), segment_plane(&pts, &p).unwrap());
-        let early = segment_plane(&pts, &RansacParams { probability: Some(0.999), ..p }).unwrap();
+        let pts = noisy_plane(
+            &mut rng,
+            &Rotation3::identity(),
+            Point::origin(),
+            5000,
+            0.3,
+            0.001,
+        );
+        let p = RansacParams {
+            seed: 9,
+            ..Default::default()
+        };
+        assert_eq!(
+            segment_plane(&pts, &p).unwrap(),
+            segment_plane(&pts, &p).unwrap()
+        );
+        let early = segment_plane(
+            &pts,
+            &RansacParams {
+                probability: Some(0.999),
+                ..p
+            },
+        )
+        .unwrap();
         assert_eq!(early.inliers.len(), 5000);
     }
 
     #[test]
     fn rejects_degenerate_input() {
-        let line: Vec<Point> = (0..50).map(|i| Point::new(i as f32 * 0.01, 0.0, 0.0)).collect();
-        assert_eq!(segment_plane(&line, &RansacParams::default()), Err(PerceptionError::NoPlane { iterations: 1000 }));
+        let line: Vec<Point> = (0..50)
+            .map(|i| Point::new(i as f32 * 0.01, 0.0, 0.0))
+            .collect();
+        assert_eq!(
+            segment_plane(&line, &RansacParams::default()),
+            Err(PerceptionError::NoPlane { iterations: 1000 })
+        );
         assert_eq!(
             segment_plane(&line[..2], &RansacParams::default()),
             Err(PerceptionError::TooFewPoints { needed: 3, got: 2 })
         );
-        let bad = RansacParams { iterations: 0, ..Default::default() };
-        assert!(matches!(segment_plane(&line, &bad), Err(PerceptionError::InvalidParameter { name: "iterations", .. })));
-        let bad = RansacParams { probability: Some(1.0), ..Default::default() };
-        assert!(matches!(segment_plane(&line, &bad), Err(PerceptionError::InvalidParameter { name: "probability", .. })));
+        let bad = RansacParams {
+            iterations: 0,
+            ..Default::default()
+        };
+        assert!(matches!(
+            segment_plane(&line, &bad),
+            Err(PerceptionError::InvalidParameter {
+                name: "iterations",
+                ..
+            })
+        ));
+        let bad = RansacParams {
+            probability: Some(1.0),
+            ..Default::default()
+        };
+        assert!(matches!(
+            segment_plane(&line, &bad),
+            Err(PerceptionError::InvalidParameter {
+                name: "probability",
+                ..
+            })
+        ));
     }
 
     /// Points on the surface of an axis-aligned box (no bottom) every `step` metres.
@@ -402,7 +531,11 @@ mod tests {
         for i in 0..=n(0) {
             for j in 0..=n(1) {
                 for k in 0..=n(2) {
-                    let p = Point::new(lo.x + i as f32 * step, lo.y + j as f32 * step, lo.z + k as f32 * step);
+                    let p = Point::new(
+                        lo.x + i as f32 * step,
+                        lo.y + j as f32 * step,
+                        lo.z + k as f32 * step,
+                    );
                     let on_side = i == 0 || i == n(0) || j == 0 || j == n(1);
                     if on_side || k == n(2) {
                         out.push(p);
@@ -417,26 +550,60 @@ mod tests {
     fn split_table_separates_a_box_on_a_table() {
         for seed in 0..4u64 {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let table = noisy_plane(&mut rng, &Rotation3::identity(), Point::origin(), 20_000, 0.25, 0.001);
+            let table = noisy_plane(
+                &mut rng,
+                &Rotation3::identity(),
+                Point::origin(),
+                20_000,
+                0.25,
+                0.001,
+            );
             let (cx, cy) = (rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1));
-            let object = box_surface(Point::new(cx - 0.04, cy - 0.03, 0.0), Point::new(cx + 0.04, cy + 0.03, 0.08), 0.004);
+            let object = box_surface(
+                Point::new(cx - 0.04, cy - 0.03, 0.0),
+                Point::new(cx + 0.04, cy + 0.03, 0.08),
+                0.004,
+            );
             // A tall wall with more points than the table (must not be taken as the table),
             // a distractor outside the ROI and some points below the table.
             let wall: Vec<Point> = (0..30_000)
-                .map(|_| Point::new(0.3, rng.random_range(-0.25..0.25), rng.random_range(0.01..0.5)))
+                .map(|_| {
+                    Point::new(
+                        0.3,
+                        rng.random_range(-0.25..0.25),
+                        rng.random_range(0.01..0.5),
+                    )
+                })
                 .collect();
-            let below: Vec<Point> = (0..100).map(|i| Point::new(0.0, i as f32 * 0.001, -0.05)).collect();
-            let cloud = Cloud { points: [table.clone(), object.clone(), wall, below].concat() };
+            let below: Vec<Point> = (0..100)
+                .map(|i| Point::new(0.0, i as f32 * 0.001, -0.05))
+                .collect();
+            let cloud = Cloud {
+                points: [table.clone(), object.clone(), wall, below].concat(),
+            };
             let params = TableParams {
-                roi: Some(Roi { centre_xy: (cx, cy), radius: 0.15 }),
-                ransac: RansacParams { seed, ..Default::default() },
+                roi: Some(Roi {
+                    centre_xy: (cx, cy),
+                    radius: 0.15,
+                }),
+                ransac: RansacParams {
+                    seed,
+                    ..Default::default()
+                },
                 ..Default::default()
             };
             let ctx = format!("seed {seed}: box centre ({cx}, {cy})");
             let split = split_table(&cloud, &params).unwrap();
-            assert!(split.plane.normal.z > 0.9999, "{ctx}: {:?}", split.plane.normal);
+            assert!(
+                split.plane.normal.z > 0.9999,
+                "{ctx}: {:?}",
+                split.plane.normal
+            );
             // The box's bottom ring is within the inlier band, so it joins the table.
-            let ring = object.iter().filter(|p| p.z <= params.ransac.distance).count();
+            let ring = object
+                .iter()
+                .filter(|p| p.z <= params.ransac.distance)
+                .count();
             assert_eq!(split.table.len(), table.len() + ring, "{ctx}");
             let expected: Vec<Point> = object.iter().filter(|p| p.z > 0.006).copied().collect();
             assert_eq!(split.object.points, expected, "{ctx}");
@@ -445,13 +612,41 @@ mod tests {
 
     #[test]
     fn split_table_validates_params() {
-        let cloud = Cloud { points: vec![Point::origin(); 10] };
-        let bad = TableParams { max_tilt: -0.1, ..Default::default() };
-        assert!(matches!(split_table(&cloud, &bad), Err(PerceptionError::InvalidParameter { name: "max_tilt", .. })));
-        let bad = TableParams { roi: Some(Roi { centre_xy: (0.0, 0.0), radius: 0.0 }), ..Default::default() };
-        assert!(matches!(split_table(&cloud, &bad), Err(PerceptionError::InvalidParameter { name: "roi.radius", .. })));
+        let cloud = Cloud {
+            points: vec![Point::origin(); 10],
+        };
+        let bad = TableParams {
+            max_tilt: -0.1,
+            ..Default::default()
+        };
+        assert!(matches!(
+            split_table(&cloud, &bad),
+            Err(PerceptionError::InvalidParameter {
+                name: "max_tilt",
+                ..
+            })
+        ));
+        let bad = TableParams {
+            roi: Some(Roi {
+                centre_xy: (0.0, 0.0),
+                radius: 0.0,
+            }),
+            ..Default::default()
+        };
+        assert!(matches!(
+            split_table(&cloud, &bad),
+            Err(PerceptionError::InvalidParameter {
+                name: "roi.radius",
+                ..
+            })
+        ));
         // Only a vertical wall: no horizontal candidate exists.
-        let wall: Vec<Point> = (0..400).map(|i| Point::new(0.0, (i % 20) as f32 * 0.01, (i / 20) as f32 * 0.01)).collect();
-        assert!(matches!(split_table(&Cloud { points: wall }, &TableParams::default()), Err(PerceptionError::NoPlane { .. })));
+        let wall: Vec<Point> = (0..400)
+            .map(|i| Point::new(0.0, (i % 20) as f32 * 0.01, (i / 20) as f32 * 0.01))
+            .collect();
+        assert!(matches!(
+            split_table(&Cloud { points: wall }, &TableParams::default()),
+            Err(PerceptionError::NoPlane { .. })
+        ));
     }
 }

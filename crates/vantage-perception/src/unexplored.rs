@@ -14,7 +14,8 @@ const MAX_BINS: u128 = 1 << 22;
 const MIN_DEPTH: f32 = 1e-6;
 
 /// Parameters of [`UnexploredRegion`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct UnexploredParams {
     /// Spacing of the virtual points' regular grid, metres. Default 0.01.
     pub spacing: f32,
@@ -35,7 +36,13 @@ pub struct UnexploredParams {
 
 impl Default for UnexploredParams {
     fn default() -> Self {
-        Self { spacing: 0.01, scale: 1.5, margin: 0.01, min_height: 0.005, bin: 0.004 }
+        Self {
+            spacing: 0.01,
+            scale: 1.5,
+            margin: 0.01,
+            min_height: 0.005,
+            bin: 0.004,
+        }
     }
 }
 
@@ -99,12 +106,18 @@ impl UnexploredRegion {
     pub fn init(object_world: &Cloud, params: &UnexploredParams) -> Result<Self, PerceptionError> {
         params.validate()?;
         finite_points(&object_world.points)?;
-        let (lo, hi) = object_world.bounds().ok_or(PerceptionError::TooFewPoints { needed: 1, got: 0 })?;
+        let (lo, hi) = object_world
+            .bounds()
+            .ok_or(PerceptionError::TooFewPoints { needed: 1, got: 0 })?;
         let s = f64::from(params.spacing);
         let count = |extent: f64| (extent / s).floor() + 1.0;
         let half = |a: usize| f64::from(hi[a] - lo[a]) * 0.5 * f64::from(params.scale);
         let top = (f64::from(params.scale) * f64::from(hi.z)).max(f64::from(params.min_height));
-        let n = [count(2.0 * half(0)), count(2.0 * half(1)), count(top - f64::from(params.min_height))];
+        let n = [
+            count(2.0 * half(0)),
+            count(2.0 * half(1)),
+            count(top - f64::from(params.min_height)),
+        ];
         let total = n[0] * n[1] * n[2];
         if total > MAX_REGION_POINTS as f64 {
             return Err(PerceptionError::TooLarge {
@@ -128,7 +141,11 @@ impl UnexploredRegion {
                 }
             }
         }
-        Ok(Self { params: *params, points, zbuf: Vec::new() })
+        Ok(Self {
+            params: *params,
+            points,
+            zbuf: Vec::new(),
+        })
     }
 
     /// Removes the virtual points this view saw through; returns how many.
@@ -162,13 +179,16 @@ impl UnexploredRegion {
     pub fn carve(&mut self, view_points_camera: &Cloud, world_from_camera: &Pose) -> usize {
         let view = &view_points_camera.points;
         let visible = || view.iter().filter(|p| p.z > MIN_DEPTH);
-        let Some((umin, umax, vmin, vmax)) = visible().fold(None, |acc: Option<(f32, f32, f32, f32)>, p| {
-            let (u, v) = (p.x / p.z, p.y / p.z);
-            Some(match acc {
-                None => (u, u, v, v),
-                Some((a, b, c, d)) => (a.min(u), b.max(u), c.min(v), d.max(v)),
+        let Some((umin, umax, vmin, vmax)) =
+            visible().fold(None, |acc: Option<(f32, f32, f32, f32)>, p| {
+                let iz = 1.0 / p.z;
+                let (u, v) = (p.x * iz, p.y * iz);
+                Some(match acc {
+                    None => (u, u, v, v),
+                    Some((a, b, c, d)) => (a.min(u), b.max(u), c.min(v), d.max(v)),
+                })
             })
-        }) else {
+        else {
             return 0;
         };
         let mut bin = self.params.bin;
@@ -181,16 +201,20 @@ impl UnexploredRegion {
             bin *= 2.0;
         };
         let inv = 1.0 / bin;
-        let bin_of = |u: f32, v: f32| -> Option<usize> {
-            let bu = ((u - umin) * inv).floor();
-            let bv = ((v - vmin) * inv).floor();
-            // NaN fails both comparisons, so it yields no bin.
-            (bu >= 0.0 && bv >= 0.0 && bu < nu as f32 && bv < nv as f32).then(|| bv as usize * nu + bu as usize)
+        let (nu_f, nv_f) = (nu as f32, nv as f32);
+        // The bin of camera-frame point `q` (depth > 0); truncation is floor here since
+        // the offsets are checked non-negative first (NaN fails the checks too).
+        let bin_of = |q: &Point| -> Option<usize> {
+            let iz = 1.0 / q.z;
+            let bu = (q.x * iz - umin) * inv;
+            let bv = (q.y * iz - vmin) * inv;
+            (bu >= 0.0 && bv >= 0.0 && bu < nu_f && bv < nv_f)
+                .then(|| bv as usize * nu + bu as usize)
         };
         self.zbuf.clear();
         self.zbuf.resize(nu * nv, f32::INFINITY);
         for p in visible() {
-            if let Some(b) = bin_of(p.x / p.z, p.y / p.z) {
+            if let Some(b) = bin_of(p) {
                 let slot = &mut self.zbuf[b];
                 *slot = slot.min(p.z);
             }
@@ -204,7 +228,7 @@ impl UnexploredRegion {
             if q.z <= MIN_DEPTH {
                 return true;
             }
-            match bin_of(q.x / q.z, q.y / q.z) {
+            match bin_of(&q) {
                 // An empty bin holds +inf and must keep the point: compare finite only.
                 Some(b) => !(zbuf[b].is_finite() && zbuf[b] > q.z + margin),
                 None => true,
@@ -220,7 +244,9 @@ impl UnexploredRegion {
 
     /// The remaining virtual points as a cloud.
     pub fn cloud(&self) -> Cloud {
-        Cloud { points: self.points.clone() }
+        Cloud {
+            points: self.points.clone(),
+        }
     }
 
     /// Number of remaining virtual points.
@@ -247,13 +273,21 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     fn cube(half: f32, height: f32) -> Cloud {
-        Cloud { points: vec![Point::new(-half, -half, 0.0), Point::new(half, half, height)] }
+        Cloud {
+            points: vec![
+                Point::new(-half, -half, 0.0),
+                Point::new(half, half, height),
+            ],
+        }
     }
 
     /// The pose of a camera at `eye` whose optical axes are the world vectors x, y, z.
     fn pose(eye: Vector3<f64>, x: Vector3<f64>, y: Vector3<f64>, z: Vector3<f64>) -> Pose {
         let rot = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
-        Pose::from_parts(Translation3::from(eye), UnitQuaternion::from_rotation_matrix(&rot))
+        Pose::from_parts(
+            Translation3::from(eye),
+            UnitQuaternion::from_rotation_matrix(&rot),
+        )
     }
 
     #[test]
@@ -263,8 +297,14 @@ mod tests {
         let (lo, hi) = region.cloud().bounds().unwrap();
         // x, y: 0.15 m at 1 cm is 16 columns centred on 0; z: 0.005..=0.145, 15 layers.
         assert_eq!(region.len(), 16 * 16 * 15);
-        assert!((lo.x + 0.075).abs() < 1e-6 && (hi.x - 0.075).abs() < 1e-6, "{lo:?} {hi:?}");
-        assert!((lo.z - 0.005).abs() < 1e-6 && hi.z <= 0.15 && hi.z > 0.14, "{lo:?} {hi:?}");
+        assert!(
+            (lo.x + 0.075).abs() < 1e-6 && (hi.x - 0.075).abs() < 1e-6,
+            "{lo:?} {hi:?}"
+        );
+        assert!(
+            (lo.z - 0.005).abs() < 1e-6 && hi.z <= 0.15 && hi.z > 0.14,
+            "{lo:?} {hi:?}"
+        );
         assert!(region.points().iter().all(|p| p.z >= params.min_height));
         let flat = UnexploredRegion::init(&cube(0.05, 0.0), &params).unwrap();
         assert_eq!(flat.len(), 16 * 16);
@@ -273,16 +313,25 @@ mod tests {
     #[test]
     fn init_rejects_bad_input() {
         let p = UnexploredParams::default();
-        assert!(matches!(UnexploredRegion::init(&Cloud::new(), &p), Err(PerceptionError::TooFewPoints { .. })));
+        assert!(matches!(
+            UnexploredRegion::init(&Cloud::new(), &p),
+            Err(PerceptionError::TooFewPoints { .. })
+        ));
         for bad in [
             UnexploredParams { spacing: 0.0, ..p },
             UnexploredParams { bin: f32::NAN, ..p },
             UnexploredParams { margin: -0.01, ..p },
         ] {
-            assert!(matches!(UnexploredRegion::init(&cube(0.05, 0.1), &bad), Err(PerceptionError::InvalidParameter { .. })));
+            assert!(matches!(
+                UnexploredRegion::init(&cube(0.05, 0.1), &bad),
+                Err(PerceptionError::InvalidParameter { .. })
+            ));
         }
         let huge = UnexploredParams { spacing: 1e-4, ..p };
-        assert!(matches!(UnexploredRegion::init(&cube(0.05, 0.1), &huge), Err(PerceptionError::TooLarge { .. })));
+        assert!(matches!(
+            UnexploredRegion::init(&cube(0.05, 0.1), &huge),
+            Err(PerceptionError::TooLarge { .. })
+        ));
     }
 
     #[test]
@@ -292,7 +341,11 @@ mod tests {
         for seed in 0..8u64 {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let yaw = rng.random_range(-0.1..0.1f64);
-            let eye = Vector3::new(rng.random_range(-0.02..0.02), -0.6, rng.random_range(0.03..0.07));
+            let eye = Vector3::new(
+                rng.random_range(-0.02..0.02),
+                -0.6,
+                rng.random_range(0.03..0.07),
+            );
             let depth = 0.6 + rng.random_range(-0.03..0.03f32);
             let forward = Vector3::new(yaw.sin(), yaw.cos(), 0.0);
             let right = Vector3::new(yaw.cos(), -yaw.sin(), 0.0);
@@ -310,10 +363,17 @@ mod tests {
             let removed = region.carve(&Cloud { points: wall }, &world_from_camera);
             let ctx = format!("seed {seed}: yaw {yaw}, eye {eye:?}, wall depth {depth}");
             assert_eq!(removed, before.len() - region.len(), "{ctx}");
-            assert!(removed > 0 && !region.is_empty(), "{ctx}: removed {removed} of {}", before.len());
+            assert!(
+                removed > 0 && !region.is_empty(),
+                "{ctx}: removed {removed} of {}",
+                before.len()
+            );
             let camera_from_world: nalgebra::Isometry3<f32> = world_from_camera.inverse().cast();
-            let kept: std::collections::HashSet<[u32; 3]> =
-                region.points().iter().map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]).collect();
+            let kept: std::collections::HashSet<[u32; 3]> = region
+                .points()
+                .iter()
+                .map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
+                .collect();
             let (mut checked_removed, mut checked_kept) = (0, 0);
             for p in &before {
                 let q = camera_from_world * p;
@@ -322,27 +382,46 @@ mod tests {
                 let inside = u.abs() <= window - params.bin && v.abs() <= window - params.bin;
                 let outside = u.abs() > window + params.bin || v.abs() > window + params.bin;
                 if outside || q.z > depth - params.margin + 1e-4 {
-                    assert!(is_kept, "{ctx}: point {p:?} (camera {q:?}) outside the view or behind the wall was carved");
+                    assert!(
+                        is_kept,
+                        "{ctx}: point {p:?} (camera {q:?}) outside the view or behind the wall was carved"
+                    );
                     checked_kept += 1;
                 } else if inside && q.z < depth - params.margin - 1e-4 {
-                    assert!(!is_kept, "{ctx}: point {p:?} (camera {q:?}) in front of the wall was kept");
+                    assert!(
+                        !is_kept,
+                        "{ctx}: point {p:?} (camera {q:?}) in front of the wall was kept"
+                    );
                     checked_removed += 1;
                 }
             }
-            assert!(checked_removed > 20 && checked_kept > 20, "{ctx}: {checked_removed} / {checked_kept}");
+            assert!(
+                checked_removed > 20 && checked_kept > 20,
+                "{ctx}: {checked_removed} / {checked_kept}"
+            );
         }
     }
 
     /// Depth camera (`w` x `h`, 69 degree horizontal field of view) looking at a box
     /// `lo..hi` on a 1 m table at z = 0: the camera-frame points of every hit pixel.
-    fn render(world_from_camera: &Pose, lo: Vector3<f64>, hi: Vector3<f64>, w: usize, h: usize) -> Cloud {
+    fn render(
+        world_from_camera: &Pose,
+        lo: Vector3<f64>,
+        hi: Vector3<f64>,
+        w: usize,
+        h: usize,
+    ) -> Cloud {
         let f = w as f64 / 2.0 / (34.5f64.to_radians()).tan();
         let rot = world_from_camera.rotation;
         let eye = world_from_camera.translation.vector;
         let mut points = Vec::new();
         for j in 0..h {
             for i in 0..w {
-                let d_cam = Vector3::new((i as f64 - w as f64 / 2.0) / f, (j as f64 - h as f64 / 2.0) / f, 1.0);
+                let d_cam = Vector3::new(
+                    (i as f64 - w as f64 / 2.0) / f,
+                    (j as f64 - h as f64 / 2.0) / f,
+                    1.0,
+                );
                 let d = rot * d_cam;
                 // Slab test against the box.
                 let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
@@ -370,9 +449,19 @@ mod tests {
 
     /// The viewsphere pose (see docs/ARCHITECTURE.md) at `(azimuth, polar)`, radius 0.4.
     fn view_pose(centre: Vector3<f64>, azimuth: f64, polar: f64) -> Pose {
-        let eye = centre + 0.4 * Vector3::new(polar.sin() * azimuth.cos(), polar.sin() * azimuth.sin(), polar.cos());
+        let eye = centre
+            + 0.4
+                * Vector3::new(
+                    polar.sin() * azimuth.cos(),
+                    polar.sin() * azimuth.sin(),
+                    polar.cos(),
+                );
         let z = (centre - eye).normalize();
-        let y = Vector3::new(polar.cos() * azimuth.cos(), polar.cos() * azimuth.sin(), -polar.sin());
+        let y = Vector3::new(
+            polar.cos() * azimuth.cos(),
+            polar.cos() * azimuth.sin(),
+            -polar.sin(),
+        );
         pose(eye, y.cross(&z), y, z)
     }
 
@@ -381,7 +470,11 @@ mod tests {
         let params = UnexploredParams::default();
         for seed in 0..3u64 {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let half = Vector3::new(rng.random_range(0.02..0.05), rng.random_range(0.02..0.05), 0.0);
+            let half = Vector3::new(
+                rng.random_range(0.02..0.05),
+                rng.random_range(0.02..0.05),
+                0.0,
+            );
             let height = rng.random_range(0.04..0.1);
             let (lo, hi) = (-half, half + Vector3::new(0.0, 0.0, height));
             let centre = Vector3::new(0.0, 0.0, height / 2.0);
@@ -402,35 +495,65 @@ mod tests {
             let n_inside = region.points().iter().filter(|p| inside(p)).count();
             let mut sizes = vec![region.len()];
             for k in 0..8 {
-                let pose = view_pose(centre, start_az + k as f64 * std::f64::consts::FRAC_PI_4, 0.8);
-                let view = if k == 0 { first_view.clone() } else { render(&pose, lo, hi, 640, 480) };
+                let pose = view_pose(
+                    centre,
+                    start_az + k as f64 * std::f64::consts::FRAC_PI_4,
+                    0.8,
+                );
+                let view = if k == 0 {
+                    first_view.clone()
+                } else {
+                    render(&pose, lo, hi, 640, 480)
+                };
                 let before = region.len();
                 let removed = region.carve(&view, &pose);
                 assert_eq!(before - removed, region.len(), "{ctx}");
                 sizes.push(region.len());
-                assert_eq!(region.points().iter().filter(|p| inside(p)).count(), n_inside, "{ctx}: view {k} carved the box's inside");
+                assert_eq!(
+                    region.points().iter().filter(|p| inside(p)).count(),
+                    n_inside,
+                    "{ctx}: view {k} carved the box's inside"
+                );
             }
             assert!(sizes.windows(2).all(|w| w[1] <= w[0]), "{ctx}: {sizes:?}");
-            assert!(sizes[1] < sizes[0] && sizes[8] < sizes[1], "{ctx}: {sizes:?}");
+            assert!(
+                sizes[1] < sizes[0] && sizes[8] < sizes[1],
+                "{ctx}: {sizes:?}"
+            );
             // After views all around, only points within the margin band of a surface (the
             // box or the table) or inside the box remain.
             let clearance = 2.0 * f64::from(params.margin);
             for p in region.points() {
-                let outside = (0..3).map(|a| (lo[a] - f64::from(p[a])).max(f64::from(p[a]) - hi[a]).max(0.0));
+                let outside = (0..3).map(|a| {
+                    (lo[a] - f64::from(p[a]))
+                        .max(f64::from(p[a]) - hi[a])
+                        .max(0.0)
+                });
                 let to_box = outside.map(|d| d * d).sum::<f64>().sqrt();
-                assert!(to_box <= clearance || f64::from(p.z) <= clearance, "{ctx}: free point {p:?} kept, {sizes:?}");
+                assert!(
+                    to_box <= clearance || f64::from(p.z) <= clearance,
+                    "{ctx}: free point {p:?} kept, {sizes:?}"
+                );
             }
         }
     }
 
     #[test]
     fn empty_or_behind_views_carve_nothing() {
-        let mut region = UnexploredRegion::init(&cube(0.03, 0.06), &UnexploredParams::default()).unwrap();
+        let mut region =
+            UnexploredRegion::init(&cube(0.03, 0.06), &UnexploredParams::default()).unwrap();
         let n = region.len();
         assert_eq!(region.carve(&Cloud::new(), &Pose::identity()), 0);
         // The camera at the origin looks down -z... of the camera frame the region is behind it.
-        let behind = pose(Vector3::new(0.0, 0.0, 1.0), Vector3::x(), -Vector3::y(), Vector3::z());
-        let floor = Cloud { points: vec![Point::new(0.0, 0.0, 2.0); 10] };
+        let behind = pose(
+            Vector3::new(0.0, 0.0, 1.0),
+            Vector3::x(),
+            -Vector3::y(),
+            Vector3::z(),
+        );
+        let floor = Cloud {
+            points: vec![Point::new(0.0, 0.0, 2.0); 10],
+        };
         assert_eq!(region.carve(&floor, &behind), 0);
         assert_eq!(region.len(), n);
     }

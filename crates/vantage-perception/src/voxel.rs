@@ -1,22 +1,22 @@
 //! Voxel-grid downsampling and multi-view fusion.
 //!
 //! Both work on the same flat representation: the points are keyed by the integer
-//! index of the voxel they fall in (`floor(p / voxel)` per axis), the keys are radix
-//! sorted, and every run of equal keys becomes one cell holding the sum of its points
-//! (relative to the voxel's corner, so `f32` keeps full precision) and their count.
+//! index of the voxel they fall in (`floor(p / voxel)` per axis) and accumulated,
+//! through an open-addressing table of keys, into a flat array of cells each holding
+//! the sum of its points (relative to the voxel's corner, so `f32` keeps full
+//! precision) and their count; the cells are then sorted by key.
 //! The output is ordered by voxel index, lexicographically in (x, y, z), so it is
 //! deterministic and independent of the input order up to floating-point summation.
 
 use vantage_core::{Cloud, Point};
 
 use crate::error::{PerceptionError, positive};
+use crate::num::floor_within;
 
 /// Bits of one axis' voxel index in a packed absolute key.
 const AXIS_BITS: u32 = 21;
 /// Voxel indices must lie in `-AXIS_LIMIT..AXIS_LIMIT`.
 const AXIS_LIMIT: i64 = 1 << (AXIS_BITS - 1);
-/// Width of one radix-sort digit.
-const DIGIT_BITS: u32 = 11;
 
 /// The fusion's default voxel edge, metres.
 pub const DEFAULT_VOXEL: f32 = 0.0075;
@@ -62,12 +62,67 @@ impl Cell {
     }
 }
 
-/// Reusable buffers of the cell computation (kept by [`Fusion`] across inserts).
+/// Reusable buffers of the cell computation (kept by [`Fusion`] across inserts): an
+/// open-addressing table from packed voxel key to the cell's index in the output.
 #[derive(Debug, Clone, Default)]
 struct Scratch {
+    /// Keys of the table's slots; [`EMPTY`] marks a free slot.
     keys: Vec<u64>,
-    tmp: Vec<u64>,
-    pairs: Vec<(u64, u32)>,
+    /// Output cell index of each occupied slot.
+    slots: Vec<u32>,
+}
+
+/// A free table slot (valid keys use only 63 bits).
+const EMPTY: u64 = u64::MAX;
+/// Smallest table size.
+const MIN_TABLE: usize = 1 << 12;
+
+impl Scratch {
+    /// Empties the table, sized for about `expected` keys.
+    fn reset(&mut self, expected: usize) {
+        let size = (2 * expected).next_power_of_two().max(MIN_TABLE);
+        self.keys.clear();
+        self.keys.resize(size, EMPTY);
+        self.slots.clear();
+        self.slots.resize(size, 0);
+    }
+
+    fn home(&self, key: u64) -> usize {
+        // Fibonacci hashing; the table size is a power of two.
+        let bits = self.keys.len().trailing_zeros();
+        (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - bits)) as usize
+    }
+
+    /// The output index of `key`, inserting `next` (the next free output index) if
+    /// absent. Returns `(index, inserted)`.
+    fn find_or_insert(&mut self, key: u64, next: u32) -> (u32, bool) {
+        let mask = self.keys.len() - 1;
+        let mut at = self.home(key);
+        loop {
+            let k = self.keys[at];
+            if k == key {
+                return (self.slots[at], false);
+            }
+            if k == EMPTY {
+                self.keys[at] = key;
+                self.slots[at] = next;
+                return (next, true);
+            }
+            at = (at + 1) & mask;
+        }
+    }
+
+    /// Doubles the table, re-inserting the keys of `cells` (whose indices they are).
+    fn grow(&mut self, cells: &[Cell]) {
+        let size = self.keys.len() * 2;
+        self.keys.clear();
+        self.keys.resize(size, EMPTY);
+        self.slots.clear();
+        self.slots.resize(size, 0);
+        for (i, c) in cells.iter().enumerate() {
+            self.find_or_insert(c.key, i as u32);
+        }
+    }
 }
 
 /// Computes the occupied cells of `points`, sorted by key, into `out` (cleared first).
@@ -83,148 +138,61 @@ fn compute_cells(
         return Ok(());
     }
     let inv = 1.0 / voxel;
-    // Pass 1: validate and find the index bounds.
-    let mut lo = [i64::MAX; 3];
-    let mut hi = [i64::MIN; 3];
+    scratch.reset(points.len() / 16);
+    // Consecutive points (neighbouring pixels) usually share a voxel: remember the last.
+    let mut last: Option<(u64, usize, [f32; 3])> = None;
     for (index, p) in points.iter().enumerate() {
+        let limit = AXIS_LIMIT as f32;
+        let mut f = [0i32; 3];
         for a in 0..3 {
-            let f = (p[a] * inv).floor();
-            if !f.is_finite() {
-                return Err(PerceptionError::NonFinitePoint { index });
-            }
-            if f.abs() >= AXIS_LIMIT as f32 {
-                return Err(PerceptionError::OutOfVoxelRange { index, limit: AXIS_LIMIT });
-            }
-            let i = f as i64;
-            lo[a] = lo[a].min(i);
-            hi[a] = hi[a].max(i);
-        }
-    }
-    // Relative keys use only as many bits per axis as the bounds need.
-    let bits: [u32; 3] = std::array::from_fn(|a| 64 - ((hi[a] - lo[a]) as u64).leading_zeros());
-    let key_bits = bits[0] + bits[1] + bits[2];
-    let index_bits = 64 - ((points.len() - 1) as u64).leading_zeros();
-    let rel_key = |p: &Point| -> u64 {
-        let r = |a: usize| ((p[a] * inv).floor() as i64 - lo[a]) as u64;
-        (r(0) << (bits[1] + bits[2])) | (r(1) << bits[2]) | r(2)
-    };
-    // Pass 2: sort point indices by key. Keys and indices are packed into one u64 and
-    // radix sorted when they fit (the usual case); otherwise a comparison sort of pairs.
-    let layout = KeyLayout { lo, bits };
-    if key_bits + index_bits <= 64 {
-        let keys = &mut scratch.keys;
-        keys.clear();
-        keys.extend(points.iter().enumerate().map(|(i, p)| (rel_key(p) << index_bits) | i as u64));
-        radix_sort(keys, &mut scratch.tmp, index_bits, key_bits);
-        let mask = (1u64 << index_bits) - 1;
-        let sorted = keys.iter().map(|&k| (k >> index_bits, (k & mask) as usize));
-        reduce_runs(sorted, points, voxel, &layout, out);
-    } else {
-        let pairs = &mut scratch.pairs;
-        pairs.clear();
-        pairs.extend(points.iter().enumerate().map(|(i, p)| (rel_key(p), i as u32)));
-        pairs.sort_unstable();
-        let sorted = pairs.iter().map(|&(k, i)| (k, i as usize));
-        reduce_runs(sorted, points, voxel, &layout, out);
-    }
-    Ok(())
-}
-
-/// How relative keys pack voxel indices: `bits` per axis, offsets `lo`.
-struct KeyLayout {
-    lo: [i64; 3],
-    bits: [u32; 3],
-}
-
-impl KeyLayout {
-    /// The voxel index of a relative key.
-    fn unpack(&self, k: u64) -> [i64; 3] {
-        let (b, lo) = (self.bits, self.lo);
-        let m = |n: u32| (1u64 << n) - 1;
-        [
-            (k >> (b[1] + b[2])) as i64 + lo[0],
-            ((k >> b[2]) & m(b[1])) as i64 + lo[1],
-            (k & m(b[2])) as i64 + lo[2],
-        ]
-    }
-}
-
-/// Pushes one cell per run of equal relative keys of `sorted` (key, point index) onto `out`.
-fn reduce_runs(
-    sorted: impl Iterator<Item = (u64, usize)>,
-    points: &[Point],
-    voxel: f32,
-    layout: &KeyLayout,
-    out: &mut Vec<Cell>,
-) {
-    let start_cell = |k: u64| {
-        let i = layout.unpack(k);
-        let corner = [i[0] as f32 * voxel, i[1] as f32 * voxel, i[2] as f32 * voxel];
-        let key = i.iter().fold(0u64, |acc, &c| (acc << AXIS_BITS) | (c + AXIS_LIMIT) as u64);
-        (Cell { key, sum: [0.0; 3], count: 0 }, corner)
-    };
-    let mut run: Option<(u64, Cell, [f32; 3])> = None;
-    for (k, i) in sorted {
-        let (run_key, cell, corner) = match &mut run {
-            Some(r) if r.0 == k => r,
-            _ => {
-                if let Some((_, done, _)) = run.take() {
-                    out.push(done);
+            let v = p[a] * inv;
+            f[a] = match floor_within(v, limit) {
+                Some(i) => i,
+                None if v.is_finite() => {
+                    return Err(PerceptionError::OutOfVoxelRange {
+                        index,
+                        limit: AXIS_LIMIT,
+                    });
                 }
-                let (cell, corner) = start_cell(k);
-                run.insert((k, cell, corner))
+                None => return Err(PerceptionError::NonFinitePoint { index }),
+            };
+        }
+        let key = f.iter().fold(0u64, |acc, &c| {
+            (acc << AXIS_BITS) | (i64::from(c) + AXIS_LIMIT) as u64
+        });
+        let (cell, corner) = match last {
+            Some((k, cell, corner)) if k == key => (cell, corner),
+            _ => {
+                let corner = f.map(|c| c as f32 * voxel);
+                let (cell, inserted) = scratch.find_or_insert(key, out.len() as u32);
+                if inserted {
+                    out.push(Cell {
+                        key,
+                        sum: [0.0; 3],
+                        count: 0,
+                    });
+                    if 2 * out.len() > scratch.keys.len() {
+                        scratch.grow(out);
+                    }
+                }
+                last = Some((key, cell as usize, corner));
+                (cell as usize, corner)
             }
         };
-        debug_assert_eq!(*run_key, k);
-        let p = &points[i];
-        cell.sum[0] += p.x - corner[0];
-        cell.sum[1] += p.y - corner[1];
-        cell.sum[2] += p.z - corner[2];
-        cell.count += 1;
+        let c = &mut out[cell];
+        c.sum[0] += p.x - corner[0];
+        c.sum[1] += p.y - corner[1];
+        c.sum[2] += p.z - corner[2];
+        c.count += 1;
     }
-    if let Some((_, done, _)) = run {
-        out.push(done);
-    }
-}
-
-/// LSD radix sort of `v` by bits `lo..lo + bits` (stable; lower bits keep input order).
-fn radix_sort(v: &mut Vec<u64>, tmp: &mut Vec<u64>, lo: u32, bits: u32) {
-    if bits == 0 {
-        return;
-    }
-    let passes = bits.div_ceil(DIGIT_BITS);
-    let width = bits.div_ceil(passes);
-    let mut counts = vec![0usize; 1 << width];
-    tmp.clear();
-    tmp.resize(v.len(), 0);
-    let mut shift = lo;
-    while shift < lo + bits {
-        let w = width.min(lo + bits - shift);
-        let mask = (1u64 << w) - 1;
-        counts.iter_mut().for_each(|c| *c = 0);
-        for &x in v.iter() {
-            counts[((x >> shift) & mask) as usize] += 1;
-        }
-        let mut acc = 0;
-        for c in counts.iter_mut() {
-            let n = *c;
-            *c = acc;
-            acc += n;
-        }
-        for &x in v.iter() {
-            let b = ((x >> shift) & mask) as usize;
-            tmp[counts[b]] = x;
-            counts[b] += 1;
-        }
-        std::mem::swap(v, tmp);
-        shift += w;
-    }
+    out.sort_unstable_by_key(|c| c.key);
+    Ok(())
 }
 
 /// The centroid of the points in every occupied voxel of edge `voxel` (metres).
 ///
-/// The output is sorted by voxel index (lexicographic in x, y, z). Runs in
-/// O(n) time with a radix sort of the voxel keys.
+/// The output is sorted by voxel index (lexicographic in x, y, z). Runs in expected
+/// O(n + m log m) time for n points in m voxels.
 ///
 /// # Errors
 /// [`PerceptionError::InvalidParameter`] if `voxel` is not positive and finite,
@@ -313,7 +281,12 @@ impl Fusion {
     /// assert_eq!(fusion.len(), 2);
     /// ```
     pub fn insert(&mut self, cloud_world: &Cloud) -> Result<(), PerceptionError> {
-        compute_cells(&cloud_world.points, self.voxel, &mut self.scratch, &mut self.incoming)?;
+        compute_cells(
+            &cloud_world.points,
+            self.voxel,
+            &mut self.scratch,
+            &mut self.incoming,
+        )?;
         let (a, b) = (&self.cells, &self.incoming);
         let merged = &mut self.merged;
         merged.clear();
@@ -346,7 +319,9 @@ impl Fusion {
 
     /// The fused cloud: one centroid per occupied voxel, sorted by voxel index.
     pub fn cloud(&self) -> Cloud {
-        Cloud { points: self.cells.iter().map(|c| c.centroid(self.voxel)).collect() }
+        Cloud {
+            points: self.cells.iter().map(|c| c.centroid(self.voxel)).collect(),
+        }
     }
 
     /// Number of occupied voxels (the size of [`Fusion::cloud`]).
@@ -384,14 +359,24 @@ mod tests {
             e.1 += 1;
         }
         map.values()
-            .map(|(s, n)| Point::new((s[0] / *n as f64) as f32, (s[1] / *n as f64) as f32, (s[2] / *n as f64) as f32))
+            .map(|(s, n)| {
+                Point::new(
+                    (s[0] / *n as f64) as f32,
+                    (s[1] / *n as f64) as f32,
+                    (s[2] / *n as f64) as f32,
+                )
+            })
             .collect()
     }
 
     fn random_cloud(rng: &mut ChaCha8Rng, n: usize, half: f32) -> Vec<Point> {
         (0..n)
             .map(|_| {
-                Point::new(rng.random_range(-half..half), rng.random_range(-half..half), rng.random_range(-half..half))
+                Point::new(
+                    rng.random_range(-half..half),
+                    rng.random_range(-half..half),
+                    rng.random_range(-half..half),
+                )
             })
             .collect()
     }
@@ -422,8 +407,8 @@ mod tests {
     }
 
     #[test]
-    fn downsample_far_apart_points_uses_wide_keys() {
-        // Keys need 3 x 21 bits here, so the packed radix path cannot hold the index.
+    fn downsample_far_apart_points() {
+        // Voxel indices near the key range's limit on every axis.
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut pts = random_cloud(&mut rng, 2000, 7000.0);
         pts.extend(random_cloud(&mut rng, 2000, 0.05));
@@ -435,41 +420,65 @@ mod tests {
     fn downsample_rejects_bad_input() {
         let p = [Point::new(0.0, 0.0, 0.0)];
         for v in [0.0, -1.0, f32::NAN, f32::INFINITY] {
-            assert!(matches!(voxel_downsample(&p, v), Err(PerceptionError::InvalidParameter { name: "voxel", .. })));
+            assert!(matches!(
+                voxel_downsample(&p, v),
+                Err(PerceptionError::InvalidParameter { name: "voxel", .. })
+            ));
         }
         let bad = [Point::new(0.0, 0.0, 0.0), Point::new(f32::NAN, 0.0, 0.0)];
-        assert_eq!(voxel_downsample(&bad, 0.01), Err(PerceptionError::NonFinitePoint { index: 1 }));
+        assert_eq!(
+            voxel_downsample(&bad, 0.01),
+            Err(PerceptionError::NonFinitePoint { index: 1 })
+        );
         let far = [Point::new(0.0, 1e5, 0.0)];
-        assert!(matches!(voxel_downsample(&far, 0.01), Err(PerceptionError::OutOfVoxelRange { index: 0, .. })));
+        assert!(matches!(
+            voxel_downsample(&far, 0.01),
+            Err(PerceptionError::OutOfVoxelRange { index: 0, .. })
+        ));
         assert!(voxel_downsample(&[], 0.01).unwrap().is_empty());
     }
 
     #[test]
     fn fusing_the_same_view_twice_does_not_grow() {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
-        let view = Cloud { points: random_cloud(&mut rng, 20_000, 0.2) };
+        let view = Cloud {
+            points: random_cloud(&mut rng, 20_000, 0.2),
+        };
         let mut fusion = Fusion::default();
         fusion.insert(&view).unwrap();
         let once = fusion.cloud();
         fusion.insert(&view).unwrap();
         assert_eq!(fusion.len(), once.len());
         assert_close(&fusion.cloud().points, &once.points, 1e-6, "twice");
-        assert_close(&once.points, &voxel_downsample(&view.points, DEFAULT_VOXEL).unwrap(), 1e-6, "once");
+        assert_close(
+            &once.points,
+            &voxel_downsample(&view.points, DEFAULT_VOXEL).unwrap(),
+            1e-6,
+            "once",
+        );
     }
 
     #[test]
     fn fusion_of_views_equals_downsample_of_their_union() {
         for seed in 0..5u64 {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let views: Vec<Cloud> =
-                (0..4).map(|_| Cloud { points: random_cloud(&mut rng, 3000, 0.1) }).collect();
+            let views: Vec<Cloud> = (0..4)
+                .map(|_| Cloud {
+                    points: random_cloud(&mut rng, 3000, 0.1),
+                })
+                .collect();
             let mut fusion = Fusion::new(0.01).unwrap();
             let mut union = Vec::new();
             for v in &views {
                 fusion.insert(v).unwrap();
                 union.extend_from_slice(&v.points);
             }
-            assert_close(&fusion.cloud().points, &reference(&union, 0.01), 1e-5, &format!("seed {seed}"));
+            assert_close(
+                &fusion.cloud().points,
+                &reference(&union, 0.01),
+                1e-5,
+                &format!("seed {seed}"),
+            );
             fusion.clear();
             assert!(fusion.is_empty() && fusion.cloud().is_empty());
         }
@@ -480,8 +489,14 @@ mod tests {
         assert!(Fusion::new(0.0).is_err());
         assert!(Fusion::new(f32::NAN).is_err());
         let mut fusion = Fusion::new(0.01).unwrap();
-        fusion.insert(&Cloud { points: vec![Point::new(0.0, 0.0, 0.0)] }).unwrap();
-        let far = Cloud { points: vec![Point::new(0.5, 0.0, 0.0), Point::new(1e5, 0.0, 0.0)] };
+        fusion
+            .insert(&Cloud {
+                points: vec![Point::new(0.0, 0.0, 0.0)],
+            })
+            .unwrap();
+        let far = Cloud {
+            points: vec![Point::new(0.5, 0.0, 0.0), Point::new(1e5, 0.0, 0.0)],
+        };
         assert!(fusion.insert(&far).is_err());
         assert_eq!(fusion.len(), 1);
     }
