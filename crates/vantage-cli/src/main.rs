@@ -2,6 +2,12 @@
 //!
 //! - `vantage render`: render one view of a scene and write the cloud as PLY.
 //! - `vantage episode`: run one viewpoint-optimization episode and print its trace.
+//! - `vantage datagen`: generate labelled raw training data (the paper's Appendix A).
+//! - `vantage train`: train the learned policy's model from raw data.
+//! - `vantage evaluate`: the paper's evaluation protocol, with the oracle and the 3D
+//!   heuristic; writes the results table (CSV, JSON, Markdown) and SVG figures.
+
+mod commands;
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -45,7 +51,7 @@ enum Command {
         /// Scene seed.
         #[arg(long, default_value_t = 3)]
         seed: u64,
-        /// Policy: random, heuristic, or a model file.
+        /// Policy: random, heuristic, explore3d, learned (the default model), or a model file.
         #[arg(long, default_value = "heuristic")]
         policy: String,
         /// Write the fused clouds (PLY) and the trace (JSON) into this folder.
@@ -55,6 +61,12 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Generate labelled raw training data (fused clouds + per-direction outcomes).
+    Datagen(commands::DatagenArgs),
+    /// Train the learned policy from raw data: states -> PCA -> LDA -> softmax.
+    Train(commands::TrainArgs),
+    /// Evaluate the policies on the test objects (the paper's protocol).
+    Evaluate(commands::EvaluateArgs),
 }
 
 fn load_robot(urdf: Option<&Path>) -> Result<Arc<Robot>> {
@@ -86,7 +98,7 @@ fn main() -> Result<()> {
             );
         }
         Command::Episode { object, seed, policy, save, json } => {
-            let mut policy = vantage_policy::policy_from_spec(&policy, seed)?;
+            let mut policy = commands::build_policy(&policy, seed, &config)?;
             let (mut io, sphere, start) = SimIo::sample(&object, seed, robot.clone(), &config)?;
             let trace = run_loop(&mut io, policy.as_mut(), &robot, &sphere, start, &config.episode, (&object, seed))?;
             if json {
@@ -101,6 +113,9 @@ fn main() -> Result<()> {
                 bail!("no good grasp: {}", trace.reason);
             }
         }
+        Command::Datagen(args) => commands::datagen(args, &robot, &config)?,
+        Command::Train(args) => commands::train(args)?,
+        Command::Evaluate(args) => commands::evaluate(args, &robot, &config)?,
     }
     Ok(())
 }

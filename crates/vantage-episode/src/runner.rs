@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use vantage_core::{Cloud, Direction};
 use vantage_grasp::{Grasp, GraspOutcome};
 use vantage_perception::state_vector;
-use vantage_policy::{Decision, Policy, STATE_LEN, replacement_step};
+use vantage_policy::{Decision, Policy, STATE_LEN, ViewGeometry, replacement_step};
 use vantage_sim::{Robot, Viewpoint, Viewsphere, reach};
 
 use crate::LoopConfig;
@@ -198,6 +198,13 @@ pub fn run_loop(
         let state = state_vector(&obs.object, &obs.unexplored, da, dp)
             .map(|s| s.0)
             .unwrap_or([0.0; STATE_LEN]);
+        if policy.wants_geometry() {
+            let candidates = Direction::ALL.map(|d| {
+                let vp = sphere.step(target.viewpoint, d, step);
+                sphere.within_limits(vp).then(|| sphere.camera_pose(vp))
+            });
+            policy.observe(&ViewGeometry { object: &obs.object, unexplored: &obs.unexplored, candidates: &candidates });
+        }
         let proposed = policy.decide(&Decision { state: &state, step_index: k as usize, previous });
         record.proposed = Some(proposed);
         let mut rejected = Vec::new();

@@ -84,7 +84,8 @@ impl PlaneFit {
 /// Finds the plane with the most points within `params.distance` by RANSAC, then
 /// refits it by least squares (PCA) on its inliers.
 ///
-/// The returned inliers are the points within the threshold of the refitted plane.
+/// The returned inliers are the points within the threshold of the returned plane: the
+/// refitted one, or the RANSAC one if the refit would have fewer inliers.
 /// Deterministic for a given seed.
 ///
 /// # Errors
@@ -174,15 +175,23 @@ fn ransac(
     }
     let (normal, d, _) = best.ok_or(PerceptionError::NoPlane { iterations })?;
     let inliers = inliers_of(points, &normal, d, t);
-    let (normal, d) = refit(points, &inliers)
-        .filter(|(r, _)| r.dot(&normal) != 0.0)
-        .unwrap_or((normal, d));
+    // The refit is kept unless it loses inliers (a degenerate inlier set, e.g. collinear).
+    let (normal, d, inliers) = match refit(points, &inliers) {
+        Some((rn, rd)) => {
+            let refit_inliers = inliers_of(points, &rn, rd, t);
+            if refit_inliers.len() >= inliers.len() {
+                (rn, rd, refit_inliers)
+            } else {
+                (normal, d, inliers)
+            }
+        }
+        None => (normal, d, inliers),
+    };
     let (normal, d) = if normal.z < 0.0 {
         (-normal, -d)
     } else {
         (normal, d)
     };
-    let inliers = inliers_of(points, &normal, d, t);
     Ok(PlaneFit { normal, d, inliers })
 }
 
@@ -324,7 +333,11 @@ pub fn split_table(
         if !(roi.centre_xy.0.is_finite() && roi.centre_xy.1.is_finite()) {
             return Err(PerceptionError::InvalidParameter {
                 name: "roi.centre_xy",
-                value: f64::from(roi.centre_xy.0 + roi.centre_xy.1),
+                value: f64::from(if roi.centre_xy.0.is_finite() {
+                    roi.centre_xy.1
+                } else {
+                    roi.centre_xy.0
+                }),
                 expected: "finite coordinates",
             });
         }

@@ -183,6 +183,9 @@ impl UnexploredRegion {
             visible().fold(None, |acc: Option<(f32, f32, f32, f32)>, p| {
                 let iz = 1.0 / p.z;
                 let (u, v) = (p.x * iz, p.y * iz);
+                if !(u.is_finite() && v.is_finite()) {
+                    return acc;
+                }
                 Some(match acc {
                     None => (u, u, v, v),
                     Some((a, b, c, d)) => (a.min(u), b.max(u), c.min(v), d.max(v)),
@@ -193,8 +196,8 @@ impl UnexploredRegion {
         };
         let mut bin = self.params.bin;
         let (nu, nv) = loop {
-            let nu = (f64::from(umax - umin) / f64::from(bin)).floor() + 1.0;
-            let nv = (f64::from(vmax - vmin) / f64::from(bin)).floor() + 1.0;
+            let nu = ((f64::from(umax) - f64::from(umin)) / f64::from(bin)).floor() + 1.0;
+            let nv = ((f64::from(vmax) - f64::from(vmin)) / f64::from(bin)).floor() + 1.0;
             if nu * nv <= MAX_BINS as f64 {
                 break (nu as usize, nv as usize);
             }
@@ -555,6 +558,23 @@ mod tests {
             points: vec![Point::new(0.0, 0.0, 2.0); 10],
         };
         assert_eq!(region.carve(&floor, &behind), 0);
+        assert_eq!(region.len(), n);
+        // Extreme view points (tangent coordinates overflowing to infinity or spanning
+        // the whole f32 range) neither hang nor carve anything here.
+        let extreme = Cloud {
+            points: vec![
+                Point::new(3e38, 0.0, 1e-5),
+                Point::new(-3e38, 3e38, 1.0),
+                Point::new(3e38, -3e38, 1.0),
+            ],
+        };
+        let front = pose(
+            Vector3::new(0.0, -1.0, 0.03),
+            Vector3::x(),
+            -Vector3::z(),
+            Vector3::y(),
+        );
+        assert_eq!(region.carve(&extreme, &front), 0);
         assert_eq!(region.len(), n);
     }
 }

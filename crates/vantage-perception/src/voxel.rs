@@ -66,10 +66,9 @@ impl Cell {
 /// open-addressing table from packed voxel key to the cell's index in the output.
 #[derive(Debug, Clone, Default)]
 struct Scratch {
-    /// Keys of the table's slots; [`EMPTY`] marks a free slot.
-    keys: Vec<u64>,
-    /// Output cell index of each occupied slot.
-    slots: Vec<u32>,
+    /// `(key, output cell index)` per slot; key [`EMPTY`] marks a free slot. Key and
+    /// index share a slot so a probe touches one cache line.
+    table: Vec<(u64, u32)>,
 }
 
 /// A free table slot (valid keys use only 63 bits).
@@ -81,31 +80,24 @@ impl Scratch {
     /// Empties the table, sized for about `expected` keys.
     fn reset(&mut self, expected: usize) {
         let size = (2 * expected).next_power_of_two().max(MIN_TABLE);
-        self.keys.clear();
-        self.keys.resize(size, EMPTY);
-        self.slots.clear();
-        self.slots.resize(size, 0);
-    }
-
-    fn home(&self, key: u64) -> usize {
-        // Fibonacci hashing; the table size is a power of two.
-        let bits = self.keys.len().trailing_zeros();
-        (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - bits)) as usize
+        self.table.clear();
+        self.table.resize(size, (EMPTY, 0));
     }
 
     /// The output index of `key`, inserting `next` (the next free output index) if
     /// absent. Returns `(index, inserted)`.
     fn find_or_insert(&mut self, key: u64, next: u32) -> (u32, bool) {
-        let mask = self.keys.len() - 1;
-        let mut at = self.home(key);
+        let mask = self.table.len() - 1;
+        // Fibonacci hashing; the table size is a power of two.
+        let bits = self.table.len().trailing_zeros();
+        let mut at = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - bits)) as usize;
         loop {
-            let k = self.keys[at];
-            if k == key {
-                return (self.slots[at], false);
+            let slot = &mut self.table[at];
+            if slot.0 == key {
+                return (slot.1, false);
             }
-            if k == EMPTY {
-                self.keys[at] = key;
-                self.slots[at] = next;
+            if slot.0 == EMPTY {
+                *slot = (key, next);
                 return (next, true);
             }
             at = (at + 1) & mask;
@@ -114,11 +106,9 @@ impl Scratch {
 
     /// Doubles the table, re-inserting the keys of `cells` (whose indices they are).
     fn grow(&mut self, cells: &[Cell]) {
-        let size = self.keys.len() * 2;
-        self.keys.clear();
-        self.keys.resize(size, EMPTY);
-        self.slots.clear();
-        self.slots.resize(size, 0);
+        let size = self.table.len() * 2;
+        self.table.clear();
+        self.table.resize(size, (EMPTY, 0));
         for (i, c) in cells.iter().enumerate() {
             self.find_or_insert(c.key, i as u32);
         }
@@ -137,12 +127,19 @@ fn compute_cells(
     if points.is_empty() {
         return Ok(());
     }
+    if points.len() > u32::MAX as usize {
+        return Err(PerceptionError::TooLarge {
+            what: "voxel input",
+            needed: points.len() as u128,
+            limit: u128::from(u32::MAX),
+        });
+    }
     let inv = 1.0 / voxel;
     scratch.reset(points.len() / 16);
+    let limit = AXIS_LIMIT as f32;
     // Consecutive points (neighbouring pixels) usually share a voxel: remember the last.
-    let mut last: Option<(u64, usize, [f32; 3])> = None;
+    let mut last: (u64, usize, [f32; 3]) = (EMPTY, 0, [0.0; 3]);
     for (index, p) in points.iter().enumerate() {
-        let limit = AXIS_LIMIT as f32;
         let mut f = [0i32; 3];
         for a in 0..3 {
             let v = p[a] * inv;
@@ -160,24 +157,23 @@ fn compute_cells(
         let key = f.iter().fold(0u64, |acc, &c| {
             (acc << AXIS_BITS) | (i64::from(c) + AXIS_LIMIT) as u64
         });
-        let (cell, corner) = match last {
-            Some((k, cell, corner)) if k == key => (cell, corner),
-            _ => {
-                let corner = f.map(|c| c as f32 * voxel);
-                let (cell, inserted) = scratch.find_or_insert(key, out.len() as u32);
-                if inserted {
-                    out.push(Cell {
-                        key,
-                        sum: [0.0; 3],
-                        count: 0,
-                    });
-                    if 2 * out.len() > scratch.keys.len() {
-                        scratch.grow(out);
-                    }
+        let (cell, corner) = if last.0 == key {
+            (last.1, last.2)
+        } else {
+            let corner = f.map(|c| c as f32 * voxel);
+            let (cell, inserted) = scratch.find_or_insert(key, out.len() as u32);
+            if inserted {
+                out.push(Cell {
+                    key,
+                    sum: [0.0; 3],
+                    count: 0,
+                });
+                if 2 * out.len() > scratch.table.len() {
+                    scratch.grow(out);
                 }
-                last = Some((key, cell as usize, corner));
-                (cell as usize, corner)
             }
+            last = (key, cell as usize, corner);
+            (cell as usize, corner)
         };
         let c = &mut out[cell];
         c.sum[0] += p.x - corner[0];
@@ -198,7 +194,7 @@ fn compute_cells(
 /// [`PerceptionError::InvalidParameter`] if `voxel` is not positive and finite,
 /// [`PerceptionError::NonFinitePoint`] for a NaN or infinite point and
 /// [`PerceptionError::OutOfVoxelRange`] for a point more than about a million voxels
-/// from the origin.
+/// from the origin and [`PerceptionError::TooLarge`] beyond `u32::MAX` points.
 ///
 /// ```
 /// use vantage_core::Point;
@@ -268,8 +264,7 @@ impl Fusion {
     /// On error the fusion is unchanged.
     ///
     /// # Errors
-    /// [`PerceptionError::OutOfVoxelRange`] for a point more than about a million voxels
-    /// from the origin.
+    /// As [`voxel_downsample`] (except the voxel, validated at construction).
     ///
     /// ```
     /// use vantage_core::{Cloud, Point};

@@ -36,7 +36,7 @@ pub use model::{
 pub use pca::{ComponentRule, Pca, Scaler};
 pub use policy::{
     Decision, HEURISTIC_SEQUENCE, HeuristicPolicy, LearnedPolicy, Policy, RandomPolicy,
-    ReplacementRule, next_best_step, replacement_step,
+    ReplacementRule, ViewGeometry, next_best_step, replacement_step,
 };
 pub use softmax::{Softmax, SoftmaxParams};
 pub use spec::{PolicyError, PolicySpec, policy_from_spec};

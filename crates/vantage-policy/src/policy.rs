@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use vantage_core::Direction;
+use vantage_core::{Cloud, Direction, Pose};
 
 use crate::STATE_LEN;
 use crate::model::Model;
@@ -21,6 +21,20 @@ pub struct Decision<'a> {
     pub previous: Option<Direction>,
 }
 
+/// The fused geometry of the current view, for geometry-aware policies
+/// ([`Policy::observe`]). All in the world frame.
+#[derive(Debug, Clone, Copy)]
+pub struct ViewGeometry<'a> {
+    /// Segmented object points (table removed).
+    pub object: &'a Cloud,
+    /// Virtual points of the region not yet seen.
+    pub unexplored: &'a Cloud,
+    /// The camera pose (world <- camera optical frame) one step away in each
+    /// direction (indexed by [`Direction::index`]); `None` where the step leaves the
+    /// viewsphere's polar limit.
+    pub candidates: &'a [Option<Pose>; 8],
+}
+
 /// A viewpoint policy: picks one of the 8 directions for the next viewsphere step.
 pub trait Policy: Send {
     /// A short name for logs and reports (`"random"`, `"heuristic"`, `"learned"`).
@@ -31,6 +45,18 @@ pub trait Policy: Send {
 
     /// The direction of the next step.
     fn decide(&mut self, ctx: &Decision<'_>) -> Direction;
+
+    /// Whether the policy reads [`Policy::observe`]; the episode loop only builds a
+    /// [`ViewGeometry`] for policies that do. `false` by default.
+    fn wants_geometry(&self) -> bool {
+        false
+    }
+
+    /// Called before [`Policy::decide`] with the fused geometry of the same view
+    /// when [`Policy::wants_geometry`] is `true`. Ignored by default.
+    fn observe(&mut self, view: &ViewGeometry<'_>) {
+        let _ = view;
+    }
 
     /// All 8 directions from most to least preferred, for policies that have a
     /// preference order (the learned one); `None` (the default) otherwise.

@@ -1,0 +1,343 @@
+//! The `datagen`, `train` and `evaluate` subcommands.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use vantage_episode::{
+    DatagenParams, Dataset, EpisodeConfig, EvalParams, Explore3dPolicy, ExploreParams, Method, evaluate as run_eval,
+    generate, success_by_object_svg, success_vs_steps_svg,
+};
+use vantage_policy::{
+    ComponentRule, Model, Policy, PolicySpec, SoftmaxParams, TrainParams, TrainingSample, cross_validate,
+    train as fit,
+};
+use vantage_sim::Robot;
+
+/// Where the shipped default model lives, relative to the workspace root.
+pub const DEFAULT_MODEL: &str = "policies/default_model.json";
+
+/// Arguments of `vantage datagen`.
+#[derive(Args)]
+pub struct DatagenArgs {
+    /// Output directory of the data set.
+    #[arg(long, default_value = "data/train")]
+    out: PathBuf,
+    /// Object specs, comma-separated: built-in names, mesh paths, or gen:prism,
+    /// gen:cylinder, gen:bowl, gen:compound (a new random shape per sample).
+    #[arg(long, value_delimiter = ',', default_value = "train_square_prism,train_bowl")]
+    objects: Vec<String>,
+    /// Samples per object (the paper's no_data_point).
+    #[arg(long, default_value_t = 200)]
+    samples: usize,
+    /// Random searches per unsuccessful first direction (the paper's no_random_search).
+    #[arg(long, default_value_t = 50)]
+    searches: u32,
+    /// Steps per random search after the first step (the paper's max_search_step_no).
+    #[arg(long, default_value_t = 4)]
+    search_steps: u32,
+    /// Random steps (0..=this) from the start view to the sample view.
+    #[arg(long, default_value_t = 3)]
+    walk_steps: u32,
+    /// Seed of the run.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+/// Arguments of `vantage train`.
+#[derive(Args)]
+pub struct TrainArgs {
+    /// Raw data set directories (written by `vantage datagen`); several are pooled.
+    #[arg(long, required = true, num_args = 1..)]
+    data: Vec<PathBuf>,
+    /// Output model file.
+    #[arg(long, default_value = DEFAULT_MODEL)]
+    out: PathBuf,
+    /// Cross-validation folds.
+    #[arg(long, default_value_t = 5)]
+    folds: usize,
+    /// Seed of the fold assignment.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// PCA keeps the fewest components explaining this fraction of the variance.
+    #[arg(long, default_value_t = 0.99)]
+    pca_variance: f64,
+    /// L2 penalty of the softmax classifier.
+    #[arg(long, default_value_t = 1e-3)]
+    l2: f64,
+}
+
+/// Arguments of `vantage evaluate`.
+#[derive(Args)]
+pub struct EvaluateArgs {
+    /// Output directory (default: results/<UTC date>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Test objects, comma-separated (default: the paper's five).
+    #[arg(long, value_delimiter = ',')]
+    objects: Option<Vec<String>>,
+    /// Random poses per object (starts with a good grasp at the first view are dropped).
+    #[arg(long, default_value_t = 200)]
+    poses: usize,
+    /// Seed of the run (the same seed gives the same starts for every method).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Methods, comma-separated: random, heuristic, learned, explore3d, oracle, and
+    /// the names given with --model.
+    #[arg(long, value_delimiter = ',', default_value = "random,heuristic,learned,explore3d,oracle")]
+    methods: Vec<String>,
+    /// Learned models as NAME=PATH (repeatable); `learned` defaults to the shipped model.
+    #[arg(long)]
+    model: Vec<String>,
+    /// Depth limit of the BFS oracle.
+    #[arg(long, default_value_t = 3)]
+    oracle_depth: u32,
+}
+
+fn progress_bar(len: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    let style = ProgressStyle::with_template(&format!(
+        "{what} {{bar:40}} {{pos}}/{{len}} [{{elapsed_precise}} elapsed, ETA {{eta_precise}}]"
+    ))
+    .unwrap_or_else(|_| ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar
+}
+
+/// `vantage-cli <version>` plus `git describe` when run inside a git checkout.
+fn code_version() -> String {
+    let version = format!("vantage {}", env!("CARGO_PKG_VERSION"));
+    let describe = std::process::Command::new("git")
+        .args(["describe", "--always", "--dirty"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .and_then(|o| String::from_utf8(o.stdout).ok());
+    match describe {
+        Some(d) if !d.trim().is_empty() => format!("{version} (git {})", d.trim()),
+        _ => version,
+    }
+}
+
+/// The current UTC time as RFC 3339 (`2026-01-31T12:00:00Z`).
+fn now_utc() -> String {
+    let secs = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    let (y, m, d) = civil_from_days(days as i64);
+    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
+}
+
+/// Days since 1970-01-01 to (year, month, day) (H. Hinnant's algorithm).
+fn civil_from_days(z: i64) -> (i64, u32, u32) {
+    let z = z + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    (yoe + era * 400 + i64::from(m <= 2), m, d)
+}
+
+/// A policy from a `--policy` string: the library's specs plus `explore3d`, and
+/// `learned` meaning the shipped default model.
+pub fn build_policy(spec: &str, seed: u64, config: &EpisodeConfig) -> Result<Box<dyn Policy>> {
+    if spec.trim().eq_ignore_ascii_case("explore3d") {
+        let params = ExploreParams { intrinsics: config.camera.intrinsics.scaled(64, 48), ..Default::default() };
+        return Ok(Box::new(Explore3dPolicy::new(params)));
+    }
+    Ok(PolicySpec::parse(spec, Some(Path::new(DEFAULT_MODEL)))?.build(seed)?)
+}
+
+pub fn datagen(args: DatagenArgs, robot: &Arc<Robot>, config: &EpisodeConfig) -> Result<()> {
+    let params = DatagenParams {
+        objects: args.objects,
+        samples_per_object: args.samples,
+        no_random_search: args.searches,
+        max_search_step_no: args.search_steps,
+        max_walk_steps: args.walk_steps,
+        seed: args.seed,
+        ..Default::default()
+    };
+    let total = (params.objects.len() * params.samples_per_object) as u64;
+    println!(
+        "datagen: {} x {} samples of {:?}, {} searches x {} steps, seed {}, {} threads",
+        params.objects.len(),
+        params.samples_per_object,
+        params.objects,
+        params.no_random_search,
+        params.max_search_step_no,
+        params.seed,
+        rayon::current_num_threads()
+    );
+    let bar = progress_bar(total, "samples");
+    let t = Instant::now();
+    let mut data = generate(&params, robot, config, &|| bar.inc(1))?;
+    bar.finish();
+    let seconds = t.elapsed().as_secs_f64();
+    data.provenance.code_version = code_version();
+    data.provenance.created = now_utc();
+    data.provenance.seconds = seconds;
+    data.save(&args.out)?;
+    let mut counts = [0usize; 8];
+    for l in &data.labels {
+        counts[l.label.index()] += 1;
+    }
+    println!("labels (N NW W SW S SE E NE): {counts:?}");
+    println!(
+        "BENCH datagen: {} samples in {seconds:.1} s ({:.2} s/sample) -> {}",
+        data.samples.len(),
+        seconds / data.samples.len().max(1) as f64,
+        args.out.display()
+    );
+    Ok(())
+}
+
+pub fn train(args: TrainArgs) -> Result<()> {
+    let t = Instant::now();
+    let mut samples = Vec::new();
+    let mut seeds = Vec::new();
+    for dir in &args.data {
+        let data = Dataset::load(dir).with_context(|| format!("loading {}", dir.display()))?;
+        seeds.push(data.params.get("seed").and_then(|s| s.as_u64()).unwrap_or(0));
+        for (s, l) in data.samples.iter().zip(&data.labels) {
+            samples.push(TrainingSample { state: s.paper_state(), label: l.label });
+        }
+    }
+    if samples.is_empty() {
+        bail!("no samples in {:?}", args.data);
+    }
+    let params = TrainParams {
+        pca: ComponentRule::VarianceFraction(args.pca_variance),
+        classifier: SoftmaxParams { l2: args.l2, ..Default::default() },
+        ..Default::default()
+    };
+    let cv = cross_validate(&samples, &params, args.folds, args.seed)?;
+    let mut model = fit(&samples, &params)?;
+    let train_acc = samples.iter().filter(|s| model.predict(&s.state) == s.label).count() as f64 / samples.len() as f64;
+    let p = model.provenance_mut();
+    p.dataset = args.data.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(",");
+    p.seed = seeds.first().copied().unwrap_or(0);
+    p.code_version = code_version();
+    p.created = now_utc();
+    if let Some(parent) = args.out.parent() {
+        fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
+    }
+    model.save(&args.out)?;
+    let f = model.file();
+    println!(
+        "trained on {} samples: {} PCA components, {} LDA components, {} classes",
+        samples.len(),
+        f.pca_components.len(),
+        f.lda_components.len(),
+        f.class_directions.len()
+    );
+    println!(
+        "{}-fold cross-validated accuracy {:.1}% +- {:.1}% (training accuracy {:.1}%)",
+        args.folds,
+        100.0 * cv.accuracy_mean,
+        100.0 * cv.accuracy_std,
+        100.0 * train_acc
+    );
+    println!("BENCH train: {:.2} s -> {}", t.elapsed().as_secs_f64(), args.out.display());
+    Ok(())
+}
+
+pub fn evaluate(args: EvaluateArgs, robot: &Arc<Robot>, config: &EpisodeConfig) -> Result<()> {
+    let mut params = EvalParams { poses_per_object: args.poses, seed: args.seed, oracle_depth: args.oracle_depth, ..Default::default() };
+    if let Some(objects) = args.objects {
+        params.objects = objects;
+    }
+    let mut models: Vec<(String, PathBuf)> = vec![("learned".into(), PathBuf::from(DEFAULT_MODEL))];
+    for m in &args.model {
+        let Some((name, path)) = m.split_once('=') else { bail!("--model {m:?}: expected NAME=PATH") };
+        models.retain(|(n, _)| n != name);
+        models.push((name.to_string(), PathBuf::from(path)));
+    }
+    let mut methods = Vec::new();
+    for name in &args.methods {
+        methods.push(match name.as_str() {
+            "random" => Method::Random,
+            "heuristic" => Method::Heuristic,
+            "explore3d" => Method::Explore3d,
+            "oracle" => Method::Oracle,
+            other => {
+                let Some((_, path)) = models.iter().find(|(n, _)| n == other) else {
+                    bail!("unknown method {other:?}: expected random, heuristic, learned, explore3d, oracle or a --model name")
+                };
+                let model = Model::load(path)?;
+                Method::Learned { name: other.to_string(), model: Arc::new(model) }
+            }
+        });
+    }
+    let date = now_utc();
+    let out = args.out.unwrap_or_else(|| PathBuf::from("results").join(&date[..10]));
+    let poses = (params.objects.len() * params.poses_per_object) as u64;
+    println!(
+        "evaluate: {} objects x {} poses, seed {}, methods {:?}, {} threads",
+        params.objects.len(),
+        params.poses_per_object,
+        params.seed,
+        args.methods,
+        rayon::current_num_threads()
+    );
+    // Upper bound: every pose kept for every method.
+    let bar = progress_bar(poses * (1 + methods.len() as u64), "views+episodes");
+    let t = Instant::now();
+    let report = run_eval(&params, &methods, robot, config, &|| bar.inc(1))?;
+    bar.finish();
+    let seconds = t.elapsed().as_secs_f64();
+    fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let write = |name: &str, text: &str| -> Result<()> {
+        let path = out.join(name);
+        fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
+    };
+    write("results.csv", &report.csv())?;
+    write("table.md", &report.table())?;
+    let json = serde_json::json!({
+        "created": date,
+        "code_version": code_version(),
+        "models": models.iter().map(|(n, p)| (n.clone(), p.display().to_string())).collect::<Vec<_>>(),
+        "seconds": seconds,
+        "report": report,
+    });
+    write("results.json", &serde_json::to_string_pretty(&json)?)?;
+    write("fig5_success_by_object.svg", &success_by_object_svg(&report))?;
+    for object in params.objects.iter().map(String::as_str).chain(["all"]) {
+        write(&format!("steps_{object}.svg"), &success_vs_steps_svg(&report, object))?;
+    }
+    println!("{}", report.table());
+    let dropped: Vec<String> = report.dropped.iter().map(|(o, n)| format!("{o} {n}")).collect();
+    println!(
+        "{} starts ({} poses; dropped with a good grasp at the first view: {})",
+        report.starts.len(),
+        poses,
+        dropped.join(", ")
+    );
+    let mut paper_three = 0.0;
+    for t in &report.timings {
+        println!("BENCH evaluate {}: {} episodes in {:.1} s", t.method, t.episodes, t.seconds);
+        if matches!(t.method.as_str(), "random" | "heuristic" | "learned") {
+            paper_three += t.seconds;
+        }
+    }
+    println!("BENCH evaluate random+heuristic+learned: {paper_three:.1} s; total {seconds:.1} s -> {}", out.display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn civil_dates() {
+        assert_eq!(civil_from_days(0), (1970, 1, 1));
+        assert_eq!(civil_from_days(19_723), (2024, 1, 1));
+        assert_eq!(civil_from_days(19_782), (2024, 2, 29));
+    }
+}

@@ -1,0 +1,434 @@
+//! The paper's evaluation protocol, plus the BFS oracle and the 3D heuristic.
+
+use std::fmt::Write as _;
+use std::sync::Arc;
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use vantage_policy::{HeuristicPolicy, LearnedPolicy, Model, Policy, RandomPolicy};
+use vantage_sim::{BuiltinObject, Robot};
+
+use crate::branch::{mix_seed, view};
+use crate::{EpisodeConfig, EpisodeError, Explore3dPolicy, ExploreParams, SimIo, ViewTarget, bfs_oracle, run_loop};
+
+/// Parameters of an evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EvalParams {
+    /// Test objects: default the paper's five ([`BuiltinObject::TEST`]).
+    pub objects: Vec<String>,
+    /// Random poses drawn per object (the paper's 200); starts whose first view
+    /// already has a good grasp are dropped.
+    pub poses_per_object: usize,
+    /// Seed of the run: the scene seed of pose `i` is derived from it and `i`.
+    pub seed: u64,
+    /// Depth limit of the BFS oracle (see [`bfs_oracle`]): 3.
+    pub oracle_depth: u32,
+}
+
+impl Default for EvalParams {
+    fn default() -> Self {
+        Self {
+            objects: BuiltinObject::TEST.iter().map(|o| o.name().to_string()).collect(),
+            poses_per_object: 200,
+            seed: 0,
+            oracle_depth: 3,
+        }
+    }
+}
+
+/// One evaluation start: a scene seed whose first view has no good grasp.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Start {
+    /// Object name.
+    pub object: String,
+    /// Index of the pose among the object's `poses_per_object`.
+    pub pose: usize,
+    /// The scene seed (`vantage episode --object <object> --seed <seed>` replays it).
+    pub seed: u64,
+}
+
+/// A method under evaluation.
+#[derive(Debug, Clone)]
+pub enum Method {
+    /// The random baseline.
+    Random,
+    /// The paper's heuristic (W, N, N, E, E).
+    Heuristic,
+    /// A learned policy; the name labels it in the results.
+    Learned {
+        /// Its name in the results (`"learned"`, `"learned_paper"`, ...).
+        name: String,
+        /// The model.
+        model: Arc<Model>,
+    },
+    /// The 3D exploration heuristic ([`Explore3dPolicy`]).
+    Explore3d,
+    /// The BFS oracle ([`bfs_oracle`]).
+    Oracle,
+}
+
+impl Method {
+    /// The method's name in the results.
+    pub fn name(&self) -> &str {
+        match self {
+            Method::Random => "random",
+            Method::Heuristic => "heuristic",
+            Method::Learned { name, .. } => name,
+            Method::Explore3d => "explore3d",
+            Method::Oracle => "oracle",
+        }
+    }
+}
+
+/// The result of one method from one start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct EpisodeResult {
+    /// Index into the starts.
+    pub start: usize,
+    /// A good grasp within the step limit (the oracle: within its depth limit).
+    pub success: bool,
+    /// Steps taken (on success: steps to the good grasp).
+    pub steps: u32,
+}
+
+/// Per object (or `"all"`) and method: the paper's numbers and the comparison with
+/// the oracle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SummaryRow {
+    /// Object name, or `"all"`.
+    pub object: String,
+    /// Method name.
+    pub method: String,
+    /// Episodes (starts).
+    pub episodes: usize,
+    /// Fraction of episodes with a good grasp after at most `k + 1` steps, k = 0..max_steps.
+    pub success_after: Vec<f64>,
+    /// Mean steps of the successful episodes (`None` without any).
+    pub mean_steps: Option<f64>,
+    /// Starts where both this method and the oracle succeeded.
+    pub common_with_oracle: usize,
+    /// This method's mean steps on those starts.
+    pub mean_steps_common: Option<f64>,
+    /// The oracle's mean steps on those starts.
+    pub oracle_mean_steps_common: Option<f64>,
+}
+
+/// Wall-clock time of one method.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MethodTiming {
+    /// Method name.
+    pub method: String,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Seconds.
+    pub seconds: f64,
+}
+
+/// Everything an evaluation produced.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EvalReport {
+    /// The parameters.
+    pub params: EvalParams,
+    /// Step limit of the episodes.
+    pub max_steps: u32,
+    /// Poses dropped per object because the first view already had a good grasp.
+    pub dropped: Vec<(String, usize)>,
+    /// The starts, shared by every method.
+    pub starts: Vec<Start>,
+    /// Method names in the order run.
+    pub methods: Vec<String>,
+    /// The summary table.
+    pub rows: Vec<SummaryRow>,
+    /// Per method, the result from every start (in start order).
+    pub results: Vec<Vec<EpisodeResult>>,
+    /// Time per method, and for selecting the starts (`"starts"`).
+    pub timings: Vec<MethodTiming>,
+}
+
+/// The scene seed of pose `pose` of a run with seed `seed` (the same for every object).
+pub fn pose_seed(seed: u64, pose: usize) -> u64 {
+    mix_seed(seed, pose as u64) % 1_000_000_000
+}
+
+/// Draws `poses_per_object` scenes per object and keeps those whose first view has no
+/// good grasp (in parallel; `progress` is called per pose). Returns the starts and the
+/// number dropped per object.
+pub fn select_starts(
+    params: &EvalParams,
+    robot: &Arc<Robot>,
+    config: &EpisodeConfig,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(Vec<Start>, Vec<(String, usize)>), EpisodeError> {
+    let jobs: Vec<(usize, usize)> =
+        (0..params.objects.len()).flat_map(|o| (0..params.poses_per_object).map(move |p| (o, p))).collect();
+    let kept: Vec<Result<Option<Start>, EpisodeError>> = jobs
+        .par_iter()
+        .map(|&(o, pose)| {
+            let object = &params.objects[o];
+            let seed = pose_seed(params.seed, pose);
+            let r = (|| {
+                let (mut io, _, (viewpoint, joints)) = SimIo::sample(object, seed, robot.clone(), config)?;
+                let (_, outcome) = view(&mut io, &ViewTarget { viewpoint, joints, direction: None, step_index: 0 })?;
+                Ok((!outcome.success).then(|| Start { object: object.clone(), pose, seed }))
+            })();
+            progress();
+            r
+        })
+        .collect();
+    let mut starts = Vec::new();
+    let mut dropped: Vec<(String, usize)> = params.objects.iter().map(|o| (o.clone(), 0)).collect();
+    for (r, &(o, _)) in kept.into_iter().zip(&jobs) {
+        match r? {
+            Some(s) => starts.push(s),
+            None => dropped[o].1 += 1,
+        }
+    }
+    Ok((starts, dropped))
+}
+
+/// Runs `method` from one start.
+pub fn run_method(
+    method: &Method,
+    start: &Start,
+    robot: &Arc<Robot>,
+    config: &EpisodeConfig,
+    oracle_depth: u32,
+) -> Result<(bool, u32), EpisodeError> {
+    let (mut io, sphere, (viewpoint, joints)) = SimIo::sample(&start.object, start.seed, robot.clone(), config)?;
+    let mut policy: Box<dyn Policy> = match method {
+        Method::Oracle => {
+            let target = ViewTarget { viewpoint, joints, direction: None, step_index: 0 };
+            let depth = oracle_depth.min(config.episode.max_steps);
+            let r = bfs_oracle(io, robot, &sphere, target, config.episode.step_deg.to_radians(), depth)?;
+            return Ok((r.steps.is_some(), r.steps.unwrap_or(depth)));
+        }
+        Method::Random => Box::new(RandomPolicy::new(start.seed)),
+        Method::Heuristic => Box::new(HeuristicPolicy),
+        Method::Learned { model, .. } => Box::new(LearnedPolicy::new(model.clone())),
+        Method::Explore3d => {
+            let params = ExploreParams { intrinsics: config.camera.intrinsics.scaled(64, 48), ..Default::default() };
+            Box::new(Explore3dPolicy::new(params))
+        }
+    };
+    let trace = run_loop(
+        &mut io,
+        policy.as_mut(),
+        robot,
+        &sphere,
+        (viewpoint, joints),
+        &config.episode,
+        (&start.object, start.seed),
+    )?;
+    Ok((trace.success, trace.steps))
+}
+
+/// Runs every method from every start (episodes in parallel; `progress` is called
+/// per episode) and summarises. Deterministic: the same inputs give the same report
+/// except for the timings.
+///
+/// ```no_run
+/// use std::sync::Arc;
+/// use vantage_episode::{EpisodeConfig, EvalParams, Method, evaluate};
+/// let robot = Arc::new(vantage_sim::Robot::default_arm());
+/// let params = EvalParams { poses_per_object: 4, ..Default::default() };
+/// let report = evaluate(&params, &[Method::Random, Method::Heuristic], &robot, &EpisodeConfig::default(), &|| {}).unwrap();
+/// println!("{}", report.table());
+/// ```
+pub fn evaluate(
+    params: &EvalParams,
+    methods: &[Method],
+    robot: &Arc<Robot>,
+    config: &EpisodeConfig,
+    progress: &(dyn Fn() + Sync),
+) -> Result<EvalReport, EpisodeError> {
+    let t0 = Instant::now();
+    let (starts, dropped) = select_starts(params, robot, config, progress)?;
+    let mut timings = vec![MethodTiming {
+        method: "starts".into(),
+        episodes: params.objects.len() * params.poses_per_object,
+        seconds: t0.elapsed().as_secs_f64(),
+    }];
+    let mut results = Vec::with_capacity(methods.len());
+    for method in methods {
+        let t = Instant::now();
+        let r: Result<Vec<EpisodeResult>, EpisodeError> = starts
+            .par_iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let (success, steps) = run_method(method, s, robot, config, params.oracle_depth)?;
+                progress();
+                Ok(EpisodeResult { start: i, success, steps })
+            })
+            .collect();
+        results.push(r?);
+        timings.push(MethodTiming {
+            method: method.name().to_string(),
+            episodes: starts.len(),
+            seconds: t.elapsed().as_secs_f64(),
+        });
+    }
+    let names: Vec<String> = methods.iter().map(|m| m.name().to_string()).collect();
+    let rows = summarise(params, &starts, &names, &results, config.episode.max_steps);
+    Ok(EvalReport {
+        params: params.clone(),
+        max_steps: config.episode.max_steps,
+        dropped,
+        starts,
+        methods: names,
+        rows,
+        results,
+        timings,
+    })
+}
+
+fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    (n > 0).then(|| sum / n as f64)
+}
+
+/// The summary rows: per object then `"all"`, per method.
+fn summarise(
+    params: &EvalParams,
+    starts: &[Start],
+    methods: &[String],
+    results: &[Vec<EpisodeResult>],
+    max_steps: u32,
+) -> Vec<SummaryRow> {
+    let oracle = methods.iter().position(|m| m == "oracle");
+    let groups = params.objects.iter().map(|o| Some(o.as_str())).chain([None]);
+    let mut rows = Vec::new();
+    for group in groups {
+        let in_group: Vec<usize> = (0..starts.len()).filter(|&i| group.is_none_or(|o| starts[i].object == o)).collect();
+        for (m, name) in methods.iter().enumerate() {
+            let r = &results[m];
+            let n = in_group.len();
+            let success_after = (1..=max_steps)
+                .map(|k| {
+                    let hits = in_group.iter().filter(|&&i| r[i].success && r[i].steps <= k).count();
+                    if n == 0 { 0.0 } else { hits as f64 / n as f64 }
+                })
+                .collect();
+            let mean_steps = mean(in_group.iter().filter(|&&i| r[i].success).map(|&i| f64::from(r[i].steps)));
+            let common: Vec<usize> = match oracle {
+                Some(o) => in_group.iter().copied().filter(|&i| r[i].success && results[o][i].success).collect(),
+                None => Vec::new(),
+            };
+            let mean_steps_common = mean(common.iter().map(|&i| f64::from(r[i].steps)));
+            let oracle_mean_steps_common =
+                oracle.and_then(|o| mean(common.iter().map(|&i| f64::from(results[o][i].steps))));
+            rows.push(SummaryRow {
+                object: group.unwrap_or("all").to_string(),
+                method: name.clone(),
+                episodes: n,
+                success_after,
+                mean_steps,
+                common_with_oracle: common.len(),
+                mean_steps_common,
+                oracle_mean_steps_common,
+            });
+        }
+    }
+    rows
+}
+
+impl EvalReport {
+    /// The summary as CSV: `object,method,episodes,success_1..success_N,mean_steps,
+    /// common_with_oracle,mean_steps_common,oracle_mean_steps_common` (empty cells
+    /// where undefined).
+    pub fn csv(&self) -> String {
+        let opt = |v: Option<f64>| v.map(|v| format!("{v:.4}")).unwrap_or_default();
+        let mut out = String::from("object,method,episodes");
+        for k in 1..=self.max_steps {
+            let _ = write!(out, ",success_{k}");
+        }
+        out.push_str(",mean_steps,common_with_oracle,mean_steps_common,oracle_mean_steps_common\n");
+        for r in &self.rows {
+            let _ = write!(out, "{},{},{}", r.object, r.method, r.episodes);
+            for s in &r.success_after {
+                let _ = write!(out, ",{s:.4}");
+            }
+            let _ = writeln!(
+                out,
+                ",{},{},{},{}",
+                opt(r.mean_steps),
+                r.common_with_oracle,
+                opt(r.mean_steps_common),
+                opt(r.oracle_mean_steps_common)
+            );
+        }
+        out
+    }
+
+    /// The summary as a Markdown table (success in percent).
+    pub fn table(&self) -> String {
+        let opt = |v: Option<f64>| v.map(|v| format!("{v:.2}")).unwrap_or_else(|| "-".into());
+        let mut out = String::from("| object | method | n |");
+        for k in 1..=self.max_steps {
+            let _ = write!(out, " {k} step{} |", if k == 1 { "" } else { "s" });
+        }
+        out.push_str(" mean steps | vs oracle (n: method / oracle) |\n|---|---|---|");
+        for _ in 0..self.max_steps {
+            out.push_str("---|");
+        }
+        out.push_str("---|---|\n");
+        for r in &self.rows {
+            let _ = write!(out, "| {} | {} | {} |", r.object, r.method, r.episodes);
+            for s in &r.success_after {
+                let _ = write!(out, " {:.1}% |", 100.0 * s);
+            }
+            let vs = if r.common_with_oracle > 0 {
+                format!(
+                    "{}: {} / {}",
+                    r.common_with_oracle,
+                    opt(r.mean_steps_common),
+                    opt(r.oracle_mean_steps_common)
+                )
+            } else {
+                "-".into()
+            };
+            let _ = writeln!(out, " {} | {vs} |", opt(r.mean_steps));
+        }
+        out
+    }
+
+    /// The summary row of `object` (or `"all"`) and `method`.
+    pub fn row(&self, object: &str, method: &str) -> Option<&SummaryRow> {
+        self.rows.iter().find(|r| r.object == object && r.method == method)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_small_evaluation_is_identical_for_the_same_seed() {
+        let robot = Arc::new(Robot::default_arm());
+        let config = EpisodeConfig::default();
+        let params = EvalParams {
+            objects: vec!["drill".into(), "bowl".into()],
+            poses_per_object: 3,
+            seed: 5,
+            oracle_depth: 1,
+        };
+        let methods = [Method::Random, Method::Heuristic, Method::Explore3d, Method::Oracle];
+        let a = evaluate(&params, &methods, &robot, &config, &|| {}).unwrap();
+        let b = evaluate(&params, &methods, &robot, &config, &|| {}).unwrap();
+        assert_eq!((&a.starts, &a.results, &a.rows), (&b.starts, &b.results, &b.rows), "params {params:?}");
+        let all = a.row("all", "random").unwrap();
+        assert_eq!(all.episodes, a.starts.len());
+        assert_eq!(a.dropped.iter().map(|d| d.1).sum::<usize>() + a.starts.len(), 6);
+        // Success after k steps never decreases with k.
+        for r in &a.rows {
+            assert!(r.success_after.windows(2).all(|w| w[0] <= w[1]), "{r:?}");
+        }
+        // The oracle (depth 1) succeeds after 1 step at least as often as any policy.
+        let oracle = a.row("all", "oracle").unwrap().success_after[0];
+        for m in ["random", "heuristic", "explore3d"] {
+            assert!(a.row("all", m).unwrap().success_after[0] <= oracle, "{m}");
+        }
+        assert!(a.csv().lines().count() == a.rows.len() + 1);
+    }
+}

@@ -1,0 +1,593 @@
+//! Logic of the `/camera_sim` node: the simulated arm, scene and wrist depth camera.
+//!
+//! [`CameraSim`] holds the scene of the last reset and the arm's joints, and turns
+//! `ResetScene` requests and `ViewsphereStep` commands into the messages the node
+//! publishes ([`ViewMessages`]: `/joint_states`, `/tf`, `/camera/depth/points`). It uses
+//! the very calls of the in-process runner ([`vantage_episode::sample_scene`],
+//! [`vantage_sim::reach`], [`vantage_sim::DepthCamera::render`] with noise seed
+//! `seed + step_index`), so a scene over DDS is the in-process scene of the same seed.
+//! No DDS here: `main.rs` wires it to ros2-client.
+
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+use vantage_episode::{EpisodeConfig, SceneConfig, sample_scene};
+use vantage_msgs::builtin_interfaces::Time;
+use vantage_msgs::geometry_msgs::{Point, Pose, Transform, TransformStamped};
+use vantage_msgs::sensor_msgs::{JointState, PointCloud2};
+use vantage_msgs::std_msgs::{Header, StringMsg};
+use vantage_msgs::tf2_msgs::TFMessage;
+use vantage_msgs::vantage_msgs::{ResetSceneRequest, ResetSceneResponse, ViewsphereStep};
+use vantage_msgs::{CloudError, encode_xyz};
+use vantage_sim::robot::{CAMERA_FRAME, DEFAULT_URDF};
+use vantage_sim::{DepthCamera, Mesh, Robot, Viewpoint, Viewsphere, reach};
+
+/// The grasp settings the scene sampler needs (the object is placed so that it fits
+/// the gripper opening).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SceneGrasp {
+    /// Maximum gripper opening, metres (as `grasp.opening` of the grasp synthesizer).
+    pub opening: f32,
+}
+
+impl Default for SceneGrasp {
+    fn default() -> Self {
+        Self {
+            opening: vantage_grasp::GraspParams::default().opening,
+        }
+    }
+}
+
+/// Parameters of `/camera_sim`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraSimParams {
+    /// Object of the start-up scene (and of resets that name none).
+    pub object: String,
+    /// Seed of the start-up scene.
+    pub seed: u64,
+    /// URDF file of the arm; empty = the built-in arm.
+    pub urdf: String,
+    /// The world frame (root of the URDF tree, frame of viewsphere commands).
+    pub world_frame: String,
+    /// Scene sampling and viewsphere, as the in-process runner's `scene` section.
+    pub scene: SceneConfig,
+    /// The simulated depth camera.
+    pub camera: DepthCamera,
+    /// The gripper opening used by the object pose sampler.
+    pub grasp: SceneGrasp,
+    /// 0: publish a cloud only after a reset or a step; > 0: also re-render and
+    /// re-publish the current view at this rate (Hz).
+    pub publish_rate_hz: f64,
+}
+
+impl Default for CameraSimParams {
+    fn default() -> Self {
+        Self {
+            object: "drill".into(),
+            seed: 3,
+            urdf: String::new(),
+            world_frame: "world".into(),
+            scene: SceneConfig::default(),
+            camera: DepthCamera::default(),
+            grasp: SceneGrasp::default(),
+            publish_rate_hz: 0.0,
+        }
+    }
+}
+
+/// What the camera node could not do.
+#[derive(Debug, thiserror::Error)]
+pub enum CameraSimError {
+    /// The URDF could not be read or used.
+    #[error("urdf {path:?}: {message}")]
+    Urdf {
+        /// The `urdf` parameter.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A parameter value that cannot work.
+    #[error("parameter {key}: {message}")]
+    BadParam {
+        /// Dotted key.
+        key: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// A step arrived before any scene was set up.
+    #[error("no scene: call /camera_sim/reset_scene first")]
+    NoScene,
+    /// A viewsphere command in a frame other than the world frame.
+    #[error("ViewsphereStep in frame {frame:?}; expected {expected:?}")]
+    UnknownFrame {
+        /// The command's frame.
+        frame: String,
+        /// The world frame.
+        expected: String,
+    },
+    /// A viewsphere command with non-finite or out-of-range numbers.
+    #[error("bad ViewsphereStep: {reason}")]
+    BadStep {
+        /// What is wrong.
+        reason: String,
+    },
+    /// The commanded viewpoint is outside the workspace; nothing was published.
+    #[error("workspace violation at step {step_index}: {message}")]
+    Workspace {
+        /// The command's step index.
+        step_index: u32,
+        /// The violation.
+        message: String,
+    },
+    /// Forward kinematics or rendering failed.
+    #[error("render: {message}")]
+    Render {
+        /// What went wrong.
+        message: String,
+    },
+    /// The cloud could not be encoded.
+    #[error("encode cloud: {0}")]
+    Encode(#[from] CloudError),
+}
+
+/// The messages of one view, all with the same stamp.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViewMessages {
+    /// `/joint_states`.
+    pub joint_state: JointState,
+    /// `/tf`: the non-static URDF joints.
+    pub tf: TFMessage,
+    /// `/camera/depth/points`: organized, NaN where there is no return.
+    pub cloud: PointCloud2,
+}
+
+/// The scene of the last reset and where the arm is.
+#[derive(Debug, Clone)]
+struct Current {
+    world_mesh: Arc<Mesh>,
+    sphere: Viewsphere,
+    joints: Vec<f64>,
+    noise_seed: u64,
+    step_index: u32,
+}
+
+/// The simulator: arm, scene, camera.
+#[derive(Debug, Clone)]
+pub struct CameraSim {
+    params: CameraSimParams,
+    robot: Arc<Robot>,
+    urdf_text: String,
+    config: EpisodeConfig,
+    current: Option<Current>,
+}
+
+impl CameraSim {
+    /// Loads the arm (`urdf`, or the built-in one) and checks the camera settings.
+    /// No scene yet: call [`CameraSim::reset`].
+    ///
+    /// ```
+    /// use camera_sim::{CameraSim, CameraSimParams};
+    /// use vantage_msgs::{builtin_interfaces::Time, vantage_msgs::ResetSceneRequest};
+    /// let mut sim = CameraSim::new(CameraSimParams::default()).unwrap();
+    /// let req = ResetSceneRequest { object: String::new(), seed: 3 };
+    /// let (reply, view) = sim.reset(&req, Time { sec: 1, nanosec: 0 });
+    /// assert!(reply.success, "{}", reply.reason);
+    /// let view = view.unwrap();
+    /// assert_eq!((view.cloud.width, view.cloud.height), (640, 480));
+    /// assert_eq!(view.cloud.header, view.tf.transforms[0].header);
+    /// ```
+    pub fn new(params: CameraSimParams) -> Result<Self, CameraSimError> {
+        let (robot, urdf_text) = if params.urdf.is_empty() {
+            (Robot::default_arm(), DEFAULT_URDF.to_string())
+        } else {
+            let bad = |message: String| CameraSimError::Urdf {
+                path: params.urdf.clone(),
+                message,
+            };
+            let text = std::fs::read_to_string(&params.urdf).map_err(|e| bad(e.to_string()))?;
+            (
+                Robot::from_urdf_str(&text).map_err(|e| bad(e.to_string()))?,
+                text,
+            )
+        };
+        params
+            .camera
+            .validate()
+            .map_err(|e| CameraSimError::BadParam {
+                key: "camera",
+                message: e.to_string(),
+            })?;
+        if !(params.publish_rate_hz.is_finite() && params.publish_rate_hz >= 0.0) {
+            return Err(CameraSimError::BadParam {
+                key: "publish_rate_hz",
+                message: format!("{} must be finite and >= 0", params.publish_rate_hz),
+            });
+        }
+        let config = EpisodeConfig {
+            scene: params.scene.clone(),
+            camera: params.camera,
+            grasp: vantage_grasp::GraspParams {
+                opening: params.grasp.opening,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        Ok(Self {
+            params,
+            robot: Arc::new(robot),
+            urdf_text,
+            config,
+            current: None,
+        })
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &CameraSimParams {
+        &self.params
+    }
+
+    /// The arm.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// `/robot_description` and `/tf_static` (the fixed URDF joints), published once at
+    /// start-up with transient-local durability.
+    pub fn static_messages(&self, stamp: Time) -> Result<(StringMsg, TFMessage), CameraSimError> {
+        let frames = self
+            .robot
+            .frame_transforms(&self.robot.home())
+            .map_err(|e| CameraSimError::Render {
+                message: e.to_string(),
+            })?;
+        let transforms = frames
+            .iter()
+            .filter(|f| f.is_static)
+            .map(|f| transform_stamped(stamp, f))
+            .collect();
+        Ok((
+            StringMsg {
+                data: self.urdf_text.clone(),
+            },
+            TFMessage { transforms },
+        ))
+    }
+
+    /// Samples the scene of the request (empty object = the `object` parameter) and
+    /// renders the start view. On failure the reply says why and the previous scene
+    /// stays.
+    pub fn reset(
+        &mut self,
+        req: &ResetSceneRequest,
+        stamp: Time,
+    ) -> (ResetSceneResponse, Option<ViewMessages>) {
+        let object = if req.object.is_empty() {
+            self.params.object.clone()
+        } else {
+            req.object.clone()
+        };
+        let failed = |reason: String| {
+            (
+                ResetSceneResponse {
+                    success: false,
+                    reason,
+                    ..Default::default()
+                },
+                None,
+            )
+        };
+        let (scene, sphere, (start, joints)) =
+            match sample_scene(&object, req.seed, &self.robot, &self.config) {
+                Ok(s) => s,
+                Err(e) => return failed(e.to_string()),
+            };
+        let current = Current {
+            world_mesh: Arc::new(scene.world_mesh()),
+            sphere,
+            joints,
+            noise_seed: req.seed,
+            step_index: 0,
+        };
+        let view = match self.render(&current, stamp) {
+            Ok(v) => v,
+            Err(e) => return failed(e.to_string()),
+        };
+        self.current = Some(current);
+        let reply = ResetSceneResponse {
+            success: true,
+            reason: String::new(),
+            object_pose: Pose::from(&scene.object_pose),
+            viewsphere_centre: Point::from(sphere.centre),
+            viewsphere_radius: sphere.radius,
+            start_azimuth: start.azimuth,
+            start_polar: start.polar,
+        };
+        (reply, Some(view))
+    }
+
+    /// Moves the camera to the commanded viewpoint (IK from the current joints) and
+    /// renders it with noise seed `seed + step_index`. On a workspace violation the arm
+    /// stays and nothing is to be published.
+    pub fn step(
+        &mut self,
+        msg: &ViewsphereStep,
+        stamp: Time,
+    ) -> Result<ViewMessages, CameraSimError> {
+        let frame = &msg.header.frame_id;
+        if !frame.is_empty() && *frame != self.params.world_frame {
+            return Err(CameraSimError::UnknownFrame {
+                frame: frame.clone(),
+                expected: self.params.world_frame.clone(),
+            });
+        }
+        let numbers = [
+            msg.centre.x,
+            msg.centre.y,
+            msg.centre.z,
+            msg.radius,
+            msg.azimuth,
+            msg.polar,
+        ];
+        if numbers.iter().any(|v| !v.is_finite()) || msg.radius <= 0.0 {
+            return Err(CameraSimError::BadStep {
+                reason: format!(
+                    "centre, radius, azimuth and polar must be finite and radius > 0 (got {numbers:?})"
+                ),
+            });
+        }
+        let current = self.current.as_ref().ok_or(CameraSimError::NoScene)?;
+        let sphere = Viewsphere {
+            centre: msg.centre.into(),
+            radius: msg.radius,
+            max_polar: self.params.scene.max_polar_deg.to_radians(),
+        };
+        let vp = Viewpoint {
+            azimuth: msg.azimuth,
+            polar: msg.polar,
+        };
+        let joints = reach(&self.robot, &sphere, vp, &current.joints).map_err(|e| {
+            CameraSimError::Workspace {
+                step_index: msg.step_index,
+                message: e.to_string(),
+            }
+        })?;
+        let next = Current {
+            world_mesh: Arc::clone(&current.world_mesh),
+            sphere,
+            joints,
+            noise_seed: current.noise_seed,
+            step_index: msg.step_index,
+        };
+        let view = self.render(&next, stamp)?;
+        self.current = Some(next);
+        Ok(view)
+    }
+
+    /// Re-renders the current view (for `publish_rate_hz` > 0); `None` before any
+    /// scene.
+    pub fn rerender(&self, stamp: Time) -> Option<Result<ViewMessages, CameraSimError>> {
+        self.current.as_ref().map(|c| self.render(c, stamp))
+    }
+
+    /// The current joints and viewsphere, if a scene is set up.
+    pub fn state(&self) -> Option<(&[f64], &Viewsphere)> {
+        self.current
+            .as_ref()
+            .map(|c| (c.joints.as_slice(), &c.sphere))
+    }
+
+    fn render(&self, current: &Current, stamp: Time) -> Result<ViewMessages, CameraSimError> {
+        let render_err = |message: String| CameraSimError::Render { message };
+        let pose = self
+            .robot
+            .camera_pose(&current.joints)
+            .map_err(|e| render_err(e.to_string()))?;
+        let depth = self
+            .params
+            .camera
+            .render(
+                &current.world_mesh,
+                &pose,
+                current
+                    .noise_seed
+                    .wrapping_add(u64::from(current.step_index)),
+            )
+            .map_err(|e| render_err(e.to_string()))?;
+        let k = depth.intrinsics;
+        let cloud = encode_xyz(
+            Header::new(stamp, CAMERA_FRAME),
+            &depth.organized_points(),
+            k.width,
+            k.height,
+        )?;
+        let frames = self
+            .robot
+            .frame_transforms(&current.joints)
+            .map_err(|e| render_err(e.to_string()))?;
+        let tf = TFMessage {
+            transforms: frames
+                .iter()
+                .filter(|f| !f.is_static)
+                .map(|f| transform_stamped(stamp, f))
+                .collect(),
+        };
+        let joint_state = JointState {
+            header: Header::new(stamp, ""),
+            name: self.robot.joint_names().to_vec(),
+            position: current.joints.clone(),
+            velocity: Vec::new(),
+            effort: Vec::new(),
+        };
+        Ok(ViewMessages {
+            joint_state,
+            tf,
+            cloud,
+        })
+    }
+}
+
+fn transform_stamped(stamp: Time, f: &vantage_sim::FrameTransform) -> TransformStamped {
+    TransformStamped {
+        header: Header::new(stamp, f.parent.clone()),
+        child_frame_id: f.child.clone(),
+        transform: Transform::from(&f.parent_from_child),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use vantage_episode::SimIo;
+    use vantage_msgs::DecodedCloud;
+
+    use super::*;
+
+    const T: Time = Time {
+        sec: 100,
+        nanosec: 5,
+    };
+
+    #[test]
+    fn reset_and_step_render_the_in_process_views() {
+        let params = CameraSimParams::default();
+        let mut sim = CameraSim::new(params.clone()).unwrap();
+        let config = EpisodeConfig::default();
+        let robot = Arc::new(Robot::default_arm());
+        for (object, seed) in [("drill", 3u64), ("bowl", 11)] {
+            let (io, sphere, (start, joints)) =
+                SimIo::sample(object, seed, robot.clone(), &config).unwrap();
+            let req = ResetSceneRequest {
+                object: object.into(),
+                seed,
+            };
+            let (reply, view) = sim.reset(&req, T);
+            assert!(reply.success, "{object} {seed}: {}", reply.reason);
+            assert_eq!(
+                (reply.start_azimuth, reply.start_polar),
+                (start.azimuth, start.polar)
+            );
+            assert_eq!(reply.viewsphere_radius, sphere.radius);
+            let view = view.unwrap();
+            // The cloud the stitcher gets is the in-process camera-frame view.
+            let pose = robot.camera_pose(&joints).unwrap();
+            let depth = config
+                .camera
+                .render(&io.scene.world_mesh(), &pose, seed)
+                .unwrap();
+            let decoded = DecodedCloud::try_from(&view.cloud).unwrap();
+            assert_eq!(decoded.cloud, depth.cloud(), "{object} {seed}");
+            assert!(decoded.dropped_non_finite > 0);
+            assert!(view.tf.transforms.iter().all(|t| t.header.stamp == T));
+            assert_eq!(view.cloud.header.frame_id, CAMERA_FRAME);
+            assert_eq!(view.joint_state.position, joints);
+
+            // One step: same joints as the in-process loop computes, noise seed + 1.
+            let vp = sphere.step(start, vantage_core::Direction::W, 20f64.to_radians());
+            let q = reach(&robot, &sphere, vp, &joints).unwrap();
+            let msg = ViewsphereStep {
+                header: Header::new(T, "world"),
+                direction: ViewsphereStep::W,
+                step_deg: 20.0,
+                centre: Point::from(sphere.centre),
+                radius: sphere.radius,
+                azimuth: vp.azimuth,
+                polar: vp.polar,
+                step_index: 1,
+            };
+            let view = sim.step(&msg, T).unwrap();
+            assert_eq!(view.joint_state.position, q);
+            let pose = robot.camera_pose(&q).unwrap();
+            let depth = config
+                .camera
+                .render(&io.scene.world_mesh(), &pose, seed + 1)
+                .unwrap();
+            assert_eq!(
+                DecodedCloud::try_from(&view.cloud).unwrap().cloud,
+                depth.cloud()
+            );
+        }
+    }
+
+    #[test]
+    fn bad_commands_are_errors_and_leave_the_arm_where_it_is() {
+        let mut sim = CameraSim::new(CameraSimParams::default()).unwrap();
+        let step = ViewsphereStep {
+            header: Header::new(T, "world"),
+            radius: 0.4,
+            polar: 0.5,
+            step_index: 1,
+            ..Default::default()
+        };
+        assert!(matches!(sim.step(&step, T), Err(CameraSimError::NoScene)));
+        let (reply, _) = sim.reset(
+            &ResetSceneRequest {
+                object: String::new(),
+                seed: 3,
+            },
+            T,
+        );
+        assert!(reply.success);
+        let joints = sim.state().unwrap().0.to_vec();
+        let centre = Point::from(sim.state().unwrap().1.centre);
+        let mut below = ViewsphereStep {
+            centre,
+            polar: 1.55,
+            ..step.clone()
+        };
+        assert!(matches!(
+            sim.step(&below, T),
+            Err(CameraSimError::Workspace { step_index: 1, .. })
+        ));
+        below.header.frame_id = "map".into();
+        assert!(matches!(
+            sim.step(&below, T),
+            Err(CameraSimError::UnknownFrame { .. })
+        ));
+        let nan = ViewsphereStep {
+            centre,
+            azimuth: f64::NAN,
+            ..step
+        };
+        assert!(matches!(
+            sim.step(&nan, T),
+            Err(CameraSimError::BadStep { .. })
+        ));
+        assert_eq!(sim.state().unwrap().0, joints.as_slice());
+        let (reply, view) = sim.reset(
+            &ResetSceneRequest {
+                object: "no_such_object".into(),
+                seed: 1,
+            },
+            T,
+        );
+        assert!(!reply.success && reply.reason.contains("no_such_object"));
+        assert!(view.is_none());
+    }
+
+    #[test]
+    fn static_tf_and_description_cover_the_fixed_joints() {
+        let sim = CameraSim::new(CameraSimParams::default()).unwrap();
+        let (desc, tf) = sim.static_messages(T).unwrap();
+        assert!(desc.data.contains("<robot"));
+        let fixed = sim
+            .robot()
+            .frame_transforms(&sim.robot().home())
+            .unwrap()
+            .iter()
+            .filter(|f| f.is_static)
+            .count();
+        assert_eq!(tf.transforms.len(), fixed);
+        assert!(fixed > 0);
+        let bad = CameraSimParams {
+            urdf: "/no/such.urdf".into(),
+            ..Default::default()
+        };
+        assert!(matches!(
+            CameraSim::new(bad),
+            Err(CameraSimError::Urdf { .. })
+        ));
+    }
+}

@@ -1,0 +1,141 @@
+//! `/camera_sim`: serves `/camera_sim/reset_scene`, follows `/viewsphere/step`, publishes
+//! `/joint_states`, `/tf`, `/tf_static`, `/robot_description` and `/camera/depth/points`.
+
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::Context as _;
+use camera_sim::{CameraSim, CameraSimParams, ViewMessages};
+use vantage_msgs::builtin_interfaces::Time;
+use vantage_msgs::sensor_msgs::{JointState, PointCloud2};
+use vantage_msgs::std_msgs::StringMsg;
+use vantage_msgs::tf2_msgs::TFMessage;
+use vantage_msgs::vantage_msgs::{ResetScene, ResetSceneRequest, ViewsphereStep};
+use vantage_ros::ros2_client::Publisher;
+use vantage_ros::{Logger, NodeHandle, RosArgs, qos, shutdown_signal};
+
+struct Outputs {
+    joint_states: Publisher<JointState>,
+    tf: Publisher<TFMessage>,
+    cloud: Publisher<PointCloud2>,
+}
+
+impl Outputs {
+    /// /joint_states and /tf first, so the transform is there when the cloud arrives.
+    fn send(&self, view: ViewMessages, log: &Logger) {
+        let results = [
+            self.joint_states.publish(view.joint_state).err().map(|e| e.to_string()),
+            self.tf.publish(view.tf).err().map(|e| e.to_string()),
+            self.cloud.publish(view.cloud).err().map(|e| e.to_string()),
+        ];
+        for e in results.into_iter().flatten() {
+            log.error(&format!("publish failed: {e}"));
+        }
+    }
+}
+
+#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
+async fn main() -> ExitCode {
+    match run().await {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("[FATAL] camera_sim: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+async fn run() -> anyhow::Result<()> {
+    let (_rest, args) = RosArgs::from_env()?;
+    let mut node = NodeHandle::<CameraSimParams>::new("camera_sim", &args)?;
+    let log = node.logger();
+    let params = node.params();
+    let mut sim = CameraSim::new(params.clone()).context("camera_sim parameters")?;
+
+    let description = node.publisher::<StringMsg>("/robot_description", qos::transient_local())?;
+    let tf_static = node.publisher::<TFMessage>("/tf_static", qos::tf_static())?;
+    let out = Outputs {
+        joint_states: node.publisher::<JointState>("/joint_states", qos::default())?,
+        tf: node.publisher::<TFMessage>("/tf", qos::default())?,
+        cloud: node.publisher::<PointCloud2>("/camera/depth/points", qos::sensor_data())?,
+    };
+    let steps = node.subscription::<ViewsphereStep>("/viewsphere/step", qos::default())?;
+    let server = node.server::<ResetScene>("~/reset_scene")?;
+
+    let (desc, statics) = sim.static_messages(Time::now())?;
+    description
+        .publish(desc)
+        .map_err(|e| anyhow::anyhow!("publish /robot_description: {e}"))?;
+    tf_static
+        .publish(statics)
+        .map_err(|e| anyhow::anyhow!("publish /tf_static: {e}"))?;
+
+    let initial = ResetSceneRequest {
+        object: params.object.clone(),
+        seed: params.seed,
+    };
+    let (reply, view) = sim.reset(&initial, Time::now());
+    match view {
+        Some(view) => out.send(view, &log),
+        None => log.error(&format!("initial scene: {}", reply.reason)),
+    }
+    log.info(&format!(
+        "camera_sim up: {} seed {}, {}x{} camera, publish_rate_hz {}",
+        params.object,
+        params.seed,
+        params.camera.intrinsics.width,
+        params.camera.intrinsics.height,
+        params.publish_rate_hz
+    ));
+
+    let rate = params.publish_rate_hz;
+    let mut ticker = tokio::time::interval(if rate > 0.0 {
+        Duration::from_secs_f64(1.0 / rate)
+    } else {
+        Duration::from_secs(3600)
+    });
+    ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    let shutdown = shutdown_signal();
+    tokio::pin!(shutdown);
+    loop {
+        tokio::select! {
+            sig = &mut shutdown => {
+                log.info(&format!("shutting down ({sig:?})"));
+                return Ok(());
+            }
+            req = server.async_receive_request() => {
+                let (id, req) = match req {
+                    Ok(r) => r,
+                    Err(e) => { log.error(&format!("reset_scene request: {e}")); continue; }
+                };
+                let (reply, view) = sim.reset(&req, Time::now());
+                if reply.success {
+                    log.info(&format!("reset: {} seed {}", if req.object.is_empty() { &params.object } else { &req.object }, req.seed));
+                } else {
+                    log.error(&format!("reset failed: {}", reply.reason));
+                }
+                // Reply first: the caller then waits for the cloud that follows.
+                if let Err(e) = server.async_send_response(id, reply).await {
+                    log.error(&format!("reset_scene reply: {e}"));
+                }
+                if let Some(view) = view { out.send(view, &log); }
+            }
+            msg = steps.async_take() => {
+                match msg {
+                    Ok((step, _)) => match sim.step(&step, Time::now()) {
+                        Ok(view) => out.send(view, &log),
+                        Err(e) => log.error(&format!("/viewsphere/step {}: {e}", step.step_index)),
+                    },
+                    Err(e) => log.error(&format!("/viewsphere/step: {e}")),
+                }
+            }
+            _ = ticker.tick(), if rate > 0.0 => {
+                match sim.rerender(Time::now()) {
+                    Some(Ok(view)) => out.send(view, &log),
+                    Some(Err(e)) => log.error(&format!("re-render: {e}")),
+                    None => {}
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,387 @@
+//! Logic of the `/grasp_synthesizer` node: the `/synthesize_grasp` service over
+//! [`vantage_grasp::synthesize`], and the `/grasp_markers` of its result.
+//!
+//! [`GraspService`] keeps the latest fused clouds of the stitcher (for `use_latest`)
+//! and answers requests; a bad request gets `success = false` and a reason naming the
+//! cloud and the problem. No DDS here: `main.rs` wires it to ros2-client.
+
+use nalgebra::{Isometry3, Translation3, Vector3};
+use serde::{Deserialize, Serialize};
+use vantage_core::{Cloud, Pose};
+use vantage_grasp::{Grasp, GraspParams, GripperGeometry, synthesize};
+use vantage_msgs::builtin_interfaces::{Duration, Time};
+use vantage_msgs::geometry_msgs::{Point, PoseStamped, Vector3 as MsgVector3};
+use vantage_msgs::sensor_msgs::PointCloud2;
+use vantage_msgs::std_msgs::{ColorRGBA, Header};
+use vantage_msgs::vantage_msgs::{
+    Grasp as GraspMsg, SynthesizeGraspRequest, SynthesizeGraspResponse,
+};
+use vantage_msgs::visualization_msgs::{Marker, MarkerArray};
+use vantage_msgs::{DecodeOptions, decode_xyz};
+
+/// Parameters of `/grasp_synthesizer`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GraspSynthesizerParams {
+    /// The frame every cloud must be in.
+    pub world_frame: String,
+    /// Clouds with more points are rejected before decoding.
+    pub max_points: u64,
+    /// Grasp synthesis, as the in-process runner's `grasp` section.
+    pub grasp: GraspParams,
+}
+
+impl Default for GraspSynthesizerParams {
+    fn default() -> Self {
+        Self {
+            world_frame: "world".into(),
+            max_points: 4_000_000,
+            grasp: GraspParams::default(),
+        }
+    }
+}
+
+/// Which stitcher topic a cloud came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fused {
+    /// `/stitcher/object_points`.
+    Object,
+    /// `/stitcher/table_points`.
+    Table,
+    /// `/stitcher/unexplored_points`.
+    Unexplored,
+}
+
+/// The service state: parameters and the latest fused clouds.
+#[derive(Debug, Clone)]
+pub struct GraspService {
+    params: GraspSynthesizerParams,
+    latest: [Option<PointCloud2>; 3],
+}
+
+/// What one request produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Answer {
+    /// The reply.
+    pub response: SynthesizeGraspResponse,
+    /// `/grasp_markers` (DELETEALL, then the gripper at the grasp), when a grasp was
+    /// found (good or not).
+    pub markers: Option<MarkerArray>,
+}
+
+impl GraspService {
+    /// A service with no fused clouds yet.
+    pub fn new(params: GraspSynthesizerParams) -> Self {
+        Self {
+            params,
+            latest: [None, None, None],
+        }
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &GraspSynthesizerParams {
+        &self.params
+    }
+
+    /// Keeps the latest cloud of a stitcher topic (for `use_latest`).
+    pub fn on_fused(&mut self, which: Fused, msg: PointCloud2) {
+        self.latest[which as usize] = Some(msg);
+    }
+
+    /// Answers one request.
+    ///
+    /// ```
+    /// use grasp_synthesizer::{GraspService, GraspSynthesizerParams};
+    /// use vantage_msgs::{builtin_interfaces::Time, vantage_msgs::SynthesizeGraspRequest};
+    /// let service = GraspService::new(GraspSynthesizerParams::default());
+    /// let req = SynthesizeGraspRequest { use_latest: true, ..Default::default() };
+    /// let answer = service.handle(&req, Time::default());
+    /// assert!(!answer.response.success);
+    /// assert_eq!(answer.response.reason, "no fused clouds received yet");
+    /// ```
+    pub fn handle(&self, req: &SynthesizeGraspRequest, stamp: Time) -> Answer {
+        let fail = |reason: String| Answer {
+            response: SynthesizeGraspResponse {
+                success: false,
+                reason,
+                grasp: GraspMsg::default(),
+            },
+            markers: None,
+        };
+        let clouds: [&PointCloud2; 3] = if req.use_latest {
+            match &self.latest {
+                [Some(o), Some(t), Some(u)] => [o, t, u],
+                _ => return fail("no fused clouds received yet".into()),
+            }
+        } else {
+            [&req.object_points, &req.table_points, &req.unexplored_points]
+        };
+        let mut decoded: [Cloud; 3] = Default::default();
+        for ((name, msg), out) in ["object_points", "table_points", "unexplored_points"]
+            .iter()
+            .zip(clouds)
+            .zip(decoded.iter_mut())
+        {
+            match self.decode(msg) {
+                Ok(c) => *out = c,
+                Err(problem) => return fail(format!("{name}: {problem}")),
+            }
+        }
+        let [object, table, unexplored] = &decoded;
+        if object.is_empty() {
+            return fail("object cloud is empty".into());
+        }
+        let mut params = self.params.grasp.clone();
+        if req.quality_threshold > 0.0 {
+            params.quality_threshold = req.quality_threshold as f32;
+        }
+        let outcome = match synthesize(object, table, unexplored, &params) {
+            Ok(o) => o,
+            Err(e) => return fail(format!("grasp synthesis: {e}")),
+        };
+        let header = Header::new(stamp, self.params.world_frame.clone());
+        let markers = outcome
+            .grasp
+            .as_ref()
+            .map(|g| markers(g, &params, &header));
+        Answer {
+            response: SynthesizeGraspResponse {
+                success: outcome.success,
+                reason: outcome.reason.map(|r| r.to_string()).unwrap_or_default(),
+                grasp: outcome
+                    .grasp
+                    .as_ref()
+                    .map(|g| grasp_msg(g, &header))
+                    .unwrap_or_default(),
+            },
+            markers,
+        }
+    }
+
+    /// A request cloud: an empty message (no points) is an empty cloud whatever its
+    /// fields; otherwise it must be a valid xyz cloud in the world frame.
+    fn decode(&self, msg: &PointCloud2) -> Result<Cloud, String> {
+        if msg.data.is_empty() && u64::from(msg.width) * u64::from(msg.height) == 0 {
+            return Ok(Cloud::new());
+        }
+        let frame = msg.header.frame_id.trim_start_matches('/');
+        if frame != self.params.world_frame {
+            return Err(format!(
+                "frame {:?} is not the world frame {:?}",
+                msg.header.frame_id, self.params.world_frame
+            ));
+        }
+        let options = DecodeOptions {
+            max_points: self.params.max_points,
+        };
+        decode_xyz(msg, &options)
+            .map(|d| d.cloud)
+            .map_err(|e| format!("malformed cloud: {e}"))
+    }
+}
+
+fn vec3(v: &Vector3<f32>) -> MsgVector3 {
+    MsgVector3 {
+        x: f64::from(v.x),
+        y: f64::from(v.y),
+        z: f64::from(v.z),
+    }
+}
+
+/// The grasp as a message (pose, contacts and normals in the world frame).
+pub fn grasp_msg(g: &Grasp, header: &Header) -> GraspMsg {
+    GraspMsg {
+        pose: PoseStamped {
+            header: header.clone(),
+            pose: (&g.pose).into(),
+        },
+        contact_a: Point::from(g.contacts[0]),
+        contact_b: Point::from(g.contacts[1]),
+        normal_a: vec3(&g.normals[0]),
+        normal_b: vec3(&g.normals[1]),
+        approach: vec3(&g.approach),
+        width: f64::from(g.width),
+        quality: f64::from(g.quality),
+    }
+}
+
+fn marker(header: &Header, id: i32, type_: i32, pose: &Pose, scale: [f64; 3], rgba: [f32; 4]) -> Marker {
+    Marker {
+        header: header.clone(),
+        ns: "grasp".into(),
+        id,
+        type_,
+        action: Marker::ADD,
+        pose: pose.into(),
+        scale: MsgVector3 {
+            x: scale[0],
+            y: scale[1],
+            z: scale[2],
+        },
+        color: ColorRGBA {
+            r: rgba[0],
+            g: rgba[1],
+            b: rgba[2],
+            a: rgba[3],
+        },
+        lifetime: Duration::default(),
+        ..Default::default()
+    }
+}
+
+/// The RViz markers of a grasp: DELETEALL; CUBEs for the hand, the two fingers and the
+/// camera body (the collision boxes of [`GripperGeometry`] at the grasp's finger gap);
+/// SPHEREs at the contacts; an ARROW along the approach, ending at the TCP.
+pub fn markers(g: &Grasp, params: &GraspParams, header: &Header) -> MarkerArray {
+    let geo: &GripperGeometry = &params.gripper;
+    let gap = g.width + 2.0 * params.finger_clearance;
+    let finger_y = 0.5 * (gap + geo.finger.y);
+    let finger_z = -0.5 * geo.finger.z;
+    let boxes = [
+        (geo.hand, Vector3::new(0.0, 0.0, -geo.finger.z - 0.5 * geo.hand.z)),
+        (geo.finger, Vector3::new(0.0, -finger_y, finger_z)),
+        (geo.finger, Vector3::new(0.0, finger_y, finger_z)),
+        (geo.camera, geo.camera_centre),
+    ];
+    let mut out = vec![Marker {
+        header: header.clone(),
+        ns: "grasp".into(),
+        action: Marker::DELETEALL,
+        ..Default::default()
+    }];
+    let grey = [0.6, 0.6, 0.65, 0.8];
+    for (i, (size, centre)) in boxes.iter().enumerate() {
+        let pose = g.pose
+            * Isometry3::from_parts(
+                Translation3::from(centre.cast::<f64>()),
+                nalgebra::UnitQuaternion::identity(),
+            );
+        let s = size.cast::<f64>();
+        let rgba = if i == 3 { [0.2, 0.2, 0.8, 0.8] } else { grey };
+        out.push(marker(header, i as i32, Marker::CUBE, &pose, [s.x, s.y, s.z], rgba));
+    }
+    for (i, c) in g.contacts.iter().enumerate() {
+        let pose = Isometry3::translation(f64::from(c.x), f64::from(c.y), f64::from(c.z));
+        out.push(marker(header, 4 + i as i32, Marker::SPHERE, &pose, [0.01; 3], [1.0, 0.2, 0.2, 1.0]));
+    }
+    let tcp = g.pose.translation.vector;
+    let approach = g.approach.cast::<f64>();
+    let mut arrow = marker(
+        header,
+        6,
+        Marker::ARROW,
+        &Pose::identity(),
+        [0.005, 0.01, 0.02],
+        [0.1, 0.9, 0.1, 1.0],
+    );
+    arrow.points = vec![
+        Point::from(nalgebra::Point3::from(tcp - approach * 0.12)),
+        Point::from(nalgebra::Point3::from(tcp)),
+    ];
+    out.push(arrow);
+    MarkerArray { markers: out }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use vantage_episode::{EpisodeConfig, EpisodeIo, SimIo, ViewTarget};
+    use vantage_msgs::encode_cloud;
+
+    use super::*;
+
+    fn world(c: &Cloud) -> PointCloud2 {
+        encode_cloud(Header::new(Time { sec: 2, nanosec: 0 }, "world"), c).unwrap()
+    }
+
+    #[test]
+    fn answers_equal_the_in_process_synthesis() {
+        let robot = Arc::new(vantage_sim::Robot::default_arm());
+        let config = EpisodeConfig::default();
+        let (mut io, _, (vp, joints)) = SimIo::sample("drill", 3, robot, &config).unwrap();
+        let target = ViewTarget {
+            viewpoint: vp,
+            joints,
+            direction: None,
+            step_index: 0,
+        };
+        let obs = io.observe(&target).unwrap();
+        let want = io.synthesize(&obs, 0).unwrap();
+        let mut service = GraspService::new(GraspSynthesizerParams::default());
+        let req = SynthesizeGraspRequest {
+            use_latest: false,
+            object_points: world(&obs.object),
+            table_points: world(&obs.table),
+            unexplored_points: world(&obs.unexplored),
+            quality_threshold: 0.0,
+        };
+        let got = service.handle(&req, Time::default());
+        assert_eq!(got.response.success, want.success);
+        let g = want.grasp.as_ref().expect("a scored pair");
+        assert_eq!(got.response.grasp.quality, f64::from(g.quality));
+        assert_eq!(got.response.grasp.pose.pose.position.x, g.pose.translation.x);
+        assert_eq!(
+            got.response.reason,
+            want.reason.map(|r| r.to_string()).unwrap_or_default()
+        );
+        let markers = got.markers.unwrap().markers;
+        assert_eq!(markers[0].action, Marker::DELETEALL);
+        let types: Vec<i32> = markers[1..].iter().map(|m| m.type_).collect();
+        assert_eq!(types, [1, 1, 1, 1, 2, 2, 0]);
+
+        // use_latest takes the stitcher's clouds; a threshold of 179.9 deg fails.
+        for (w, m) in [
+            (Fused::Object, &req.object_points),
+            (Fused::Table, &req.table_points),
+            (Fused::Unexplored, &req.unexplored_points),
+        ] {
+            service.on_fused(w, m.clone());
+        }
+        let strict = SynthesizeGraspRequest {
+            use_latest: true,
+            quality_threshold: 179.9,
+            ..Default::default()
+        };
+        let got = service.handle(&strict, Time::default());
+        assert!(!got.response.success);
+        assert!(got.response.reason.contains("179.9"), "{}", got.response.reason);
+    }
+
+    #[test]
+    fn bad_requests_fail_with_a_reason() {
+        let service = GraspService::new(GraspSynthesizerParams::default());
+        let cloud = world(&Cloud::from_points_lossy(
+            (0..50).map(|i| vantage_core::Point::new(i as f32 * 0.001, 0.0, 0.05)),
+        ));
+        let ask = |object: PointCloud2, table: PointCloud2| {
+            service
+                .handle(
+                    &SynthesizeGraspRequest {
+                        object_points: object,
+                        table_points: table,
+                        ..Default::default()
+                    },
+                    Time::default(),
+                )
+                .response
+        };
+        let r = ask(PointCloud2::default(), PointCloud2::default());
+        assert_eq!((r.success, r.reason.as_str()), (false, "object cloud is empty"));
+        let mut short = cloud.clone();
+        short.data.truncate(17);
+        let r = ask(cloud.clone(), short);
+        assert!(!r.success && r.reason.starts_with("table_points: malformed cloud"), "{}", r.reason);
+        let mut camera = cloud.clone();
+        camera.header.frame_id = "camera_depth_optical_frame".into();
+        let r = ask(camera, PointCloud2::default());
+        assert!(!r.success && r.reason.starts_with("object_points: frame"), "{}", r.reason);
+        let mut step = cloud.clone();
+        step.point_step = 4;
+        let r = ask(step, PointCloud2::default());
+        assert!(!r.success && r.reason.contains("object_points"), "{}", r.reason);
+        // A line of points has no graspable pair: a reason, not an error.
+        let r = ask(cloud, PointCloud2::default());
+        assert!(!r.success && !r.reason.is_empty());
+    }
+}

@@ -1,0 +1,419 @@
+//! Logic of the `/stitcher` node: camera clouds in, fused object / table / unexplored
+//! clouds (world frame) out.
+//!
+//! [`StitcherNode`] checks and decodes each `/camera/depth/points` message, holds it
+//! until the transform `world <- camera` at its stamp is in the [`tf::TfBuffer`] (up to
+//! `tf_wait_s`), and runs the in-process fusion pipeline
+//! ([`vantage_episode::Stitcher::add_view`]) on it. No DDS here: `main.rs` wires it to
+//! ros2-client.
+
+pub mod tf;
+
+use std::collections::VecDeque;
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+use vantage_core::Cloud;
+use vantage_episode::{StitchConfig, Stitcher};
+use vantage_msgs::builtin_interfaces::Time;
+use vantage_msgs::sensor_msgs::PointCloud2;
+use vantage_msgs::std_msgs::Header;
+use vantage_msgs::tf2_msgs::TFMessage;
+use vantage_msgs::{CloudError, DecodeOptions, decode_xyz, encode_cloud};
+
+use crate::tf::{TfBuffer, TfError};
+
+/// Parameters of `/stitcher`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StitcherParams {
+    /// The frame of the fused clouds.
+    pub world_frame: String,
+    /// The only frame accepted on `/camera/depth/points`.
+    pub camera_frame: String,
+    /// Clouds with more points (width * height) are rejected before decoding.
+    pub max_points: u64,
+    /// How long a cloud waits for its transform before it is dropped, seconds.
+    pub tf_wait_s: f64,
+    /// The fusion pipeline, as the in-process runner's `stitch` section.
+    pub stitch: StitchConfig,
+}
+
+impl Default for StitcherParams {
+    fn default() -> Self {
+        Self {
+            world_frame: "world".into(),
+            camera_frame: "camera_depth_optical_frame".into(),
+            max_points: 4_000_000,
+            tf_wait_s: 0.5,
+            stitch: StitchConfig::default(),
+        }
+    }
+}
+
+/// Why a cloud was not fused. The node logs it and keeps running.
+#[derive(Debug, thiserror::Error)]
+pub enum StitcherError {
+    /// The stitch parameters are unusable.
+    #[error("stitch parameters: {0}")]
+    Config(String),
+    /// The cloud is in another frame than `camera_frame`.
+    #[error("cloud at {stamp} in frame {frame:?} rejected: only {expected:?} is accepted")]
+    WrongFrame {
+        /// The cloud's frame.
+        frame: String,
+        /// `camera_frame`.
+        expected: String,
+        /// The cloud's stamp.
+        stamp: Stamp,
+    },
+    /// The message is not a valid xyz PointCloud2.
+    #[error("malformed cloud at {stamp}: {source}")]
+    Malformed {
+        /// The cloud's stamp.
+        stamp: Stamp,
+        /// What is wrong.
+        source: CloudError,
+    },
+    /// No finite point in the cloud.
+    #[error("cloud at {stamp} has no finite points ({width}x{height}, {dropped} non-finite)")]
+    NoPoints {
+        /// The cloud's stamp.
+        stamp: Stamp,
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+        /// Points dropped as NaN / infinite.
+        dropped: usize,
+    },
+    /// The transform did not arrive in time.
+    #[error("no transform {world} <- {frame} at {stamp} after {waited:?}: {source}")]
+    NoTransform {
+        /// The world frame.
+        world: String,
+        /// The cloud's frame.
+        frame: String,
+        /// The cloud's stamp.
+        stamp: Stamp,
+        /// How long it waited.
+        waited: Duration,
+        /// The last lookup error.
+        source: TfError,
+    },
+    /// The fusion pipeline rejected the view.
+    #[error("cloud at {stamp}: {message}")]
+    Fusion {
+        /// The cloud's stamp.
+        stamp: Stamp,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// A stamp, displayed as `sec.nanosec`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Stamp(pub Time);
+
+impl std::fmt::Display for Stamp {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}.{:09}", self.0.sec, self.0.nanosec)
+    }
+}
+
+/// The three fused clouds of one view (world frame, stamp of the input cloud).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FusedClouds {
+    /// `/stitcher/object_points`.
+    pub object: PointCloud2,
+    /// `/stitcher/table_points`.
+    pub table: PointCloud2,
+    /// `/stitcher/unexplored_points`.
+    pub unexplored: PointCloud2,
+}
+
+#[derive(Debug)]
+struct Pending {
+    stamp: Time,
+    frame: String,
+    cloud: Cloud,
+    received: Instant,
+}
+
+/// The stitcher's state: TF buffer, clouds waiting for their transform, fusion.
+#[derive(Debug)]
+pub struct StitcherNode {
+    params: StitcherParams,
+    tf: TfBuffer,
+    pending: VecDeque<Pending>,
+    stitcher: Stitcher,
+}
+
+impl StitcherNode {
+    /// A stitcher with no views and an empty TF buffer.
+    ///
+    /// ```
+    /// use std::time::Instant;
+    /// use stitcher::{StitcherNode, StitcherParams};
+    /// use vantage_msgs::sensor_msgs::PointCloud2;
+    /// let mut node = StitcherNode::new(StitcherParams::default()).unwrap();
+    /// // A malformed cloud is an error; the node keeps its state.
+    /// assert!(node.on_cloud(&PointCloud2::default(), Instant::now()).is_err());
+    /// assert_eq!(node.views(), 0);
+    /// ```
+    pub fn new(params: StitcherParams) -> Result<Self, StitcherError> {
+        if !(params.tf_wait_s.is_finite() && params.tf_wait_s >= 0.0) {
+            return Err(StitcherError::Config(format!(
+                "tf_wait_s = {} must be finite and >= 0",
+                params.tf_wait_s
+            )));
+        }
+        let stitcher =
+            Stitcher::new(params.stitch.clone()).map_err(|e| StitcherError::Config(e.to_string()))?;
+        Ok(Self {
+            params,
+            tf: TfBuffer::new(),
+            pending: VecDeque::new(),
+            stitcher,
+        })
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &StitcherParams {
+        &self.params
+    }
+
+    /// Views fused since the last reset.
+    pub fn views(&self) -> u32 {
+        self.stitcher.views()
+    }
+
+    /// Clouds waiting for their transform.
+    pub fn pending(&self) -> usize {
+        self.pending.len()
+    }
+
+    /// `/stitcher/reset`: forgets every view and every waiting cloud (the TF buffer
+    /// stays: the arm has not moved).
+    pub fn reset(&mut self) {
+        self.stitcher.reset();
+        self.pending.clear();
+    }
+
+    /// A `/tf` or `/tf_static` message; returns the transforms that were rejected.
+    pub fn on_tf(&mut self, msg: &TFMessage, is_static: bool) -> Vec<TfError> {
+        self.tf.insert(msg, is_static)
+    }
+
+    /// A `/camera/depth/points` message: checked and decoded now (errors are returned
+    /// and the cloud dropped), then queued until [`StitcherNode::process`] finds its
+    /// transform.
+    pub fn on_cloud(&mut self, msg: &PointCloud2, now: Instant) -> Result<(), StitcherError> {
+        let stamp = Stamp(msg.header.stamp);
+        let frame = msg.header.frame_id.trim_start_matches('/');
+        if frame != self.params.camera_frame {
+            return Err(StitcherError::WrongFrame {
+                frame: msg.header.frame_id.clone(),
+                expected: self.params.camera_frame.clone(),
+                stamp,
+            });
+        }
+        let options = DecodeOptions {
+            max_points: self.params.max_points,
+        };
+        let decoded =
+            decode_xyz(msg, &options).map_err(|source| StitcherError::Malformed { stamp, source })?;
+        if decoded.cloud.is_empty() {
+            return Err(StitcherError::NoPoints {
+                stamp,
+                width: decoded.width,
+                height: decoded.height,
+                dropped: decoded.dropped_non_finite,
+            });
+        }
+        self.pending.push_back(Pending {
+            stamp: msg.header.stamp,
+            frame: frame.to_string(),
+            cloud: decoded.cloud,
+            received: now,
+        });
+        Ok(())
+    }
+
+    /// Fuses the waiting clouds whose transform is known, in arrival order; a cloud
+    /// whose transform is still missing after `tf_wait_s` becomes an error. Stops at
+    /// the first cloud that must keep waiting (views are fused in order).
+    pub fn process(&mut self, now: Instant) -> Vec<Result<FusedClouds, StitcherError>> {
+        let mut out = Vec::new();
+        let wait = Duration::from_secs_f64(self.params.tf_wait_s);
+        while let Some(p) = self.pending.front() {
+            let stamp = Stamp(p.stamp);
+            let pose = match self.tf.lookup(&self.params.world_frame, &p.frame, p.stamp) {
+                Ok(pose) => pose,
+                Err(source) => {
+                    let waited = now.saturating_duration_since(p.received);
+                    if waited < wait {
+                        break;
+                    }
+                    out.push(Err(StitcherError::NoTransform {
+                        world: self.params.world_frame.clone(),
+                        frame: p.frame.clone(),
+                        stamp,
+                        waited,
+                        source,
+                    }));
+                    self.pending.pop_front();
+                    continue;
+                }
+            };
+            let Some(p) = self.pending.pop_front() else {
+                break;
+            };
+            out.push(self.fuse(&p, &pose));
+        }
+        out
+    }
+
+    fn fuse(&mut self, p: &Pending, pose: &vantage_core::Pose) -> Result<FusedClouds, StitcherError> {
+        let stamp = Stamp(p.stamp);
+        let obs = self
+            .stitcher
+            .add_view(&p.cloud, pose)
+            .map_err(|e| StitcherError::Fusion {
+                stamp,
+                message: e.to_string(),
+            })?;
+        let header = Header::new(p.stamp, self.params.world_frame.clone());
+        let encode = |c: &Cloud| {
+            encode_cloud(header.clone(), c).map_err(|e| StitcherError::Fusion {
+                stamp,
+                message: format!("encode: {e}"),
+            })
+        };
+        Ok(FusedClouds {
+            object: encode(&obs.object)?,
+            table: encode(&obs.table)?,
+            unexplored: encode(&obs.unexplored)?,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use camera_sim::{CameraSim, CameraSimParams};
+    use vantage_episode::{EpisodeConfig, EpisodeIo, SimIo, ViewTarget};
+    use vantage_msgs::DecodedCloud;
+    use vantage_msgs::vantage_msgs::ResetSceneRequest;
+    use vantage_sim::Robot;
+
+    use super::*;
+
+    #[test]
+    fn camera_messages_fuse_into_the_in_process_observation() {
+        let mut sim = CameraSim::new(CameraSimParams::default()).unwrap();
+        let mut node = StitcherNode::new(StitcherParams::default()).unwrap();
+        let t0 = Instant::now();
+        let (_, statics) = sim.static_messages(Time::default()).unwrap();
+        assert!(node.on_tf(&statics, true).is_empty());
+        let stamp = Time { sec: 7, nanosec: 1 };
+        let (reply, view) = sim.reset(
+            &ResetSceneRequest {
+                object: "drill".into(),
+                seed: 3,
+            },
+            stamp,
+        );
+        assert!(reply.success);
+        let view = view.unwrap();
+        // Cloud before its transform: it waits, then is fused once /tf arrives.
+        node.on_cloud(&view.cloud, t0).unwrap();
+        assert!(node.process(t0).is_empty());
+        assert_eq!(node.pending(), 1);
+        node.on_tf(&view.tf, false);
+        let fused = node.process(t0);
+        assert_eq!(fused.len(), 1);
+        let fused = fused.into_iter().next().unwrap().unwrap();
+        assert_eq!(fused.object.header, Header::new(stamp, "world"));
+
+        let robot = Arc::new(Robot::default_arm());
+        let (mut io, _, (start, joints)) =
+            SimIo::sample("drill", 3, robot, &EpisodeConfig::default()).unwrap();
+        let obs = io
+            .observe(&ViewTarget {
+                viewpoint: start,
+                joints,
+                direction: None,
+                step_index: 0,
+            })
+            .unwrap();
+        let decode = |m: &PointCloud2| DecodedCloud::try_from(m).unwrap().cloud;
+        assert_eq!(decode(&fused.object), obs.object);
+        assert_eq!(decode(&fused.table), obs.table);
+        assert_eq!(decode(&fused.unexplored), obs.unexplored);
+        assert_eq!(node.views(), 1);
+        node.reset();
+        assert_eq!(node.views(), 0);
+    }
+
+    #[test]
+    fn bad_clouds_are_errors_that_leave_the_state_alone() {
+        let mut sim = CameraSim::new(CameraSimParams::default()).unwrap();
+        let mut node = StitcherNode::new(StitcherParams::default()).unwrap();
+        let now = Instant::now();
+        let (_, view) = sim.reset(
+            &ResetSceneRequest {
+                object: "bowl".into(),
+                seed: 1,
+            },
+            Time { sec: 1, nanosec: 0 },
+        );
+        let good = view.unwrap().cloud;
+
+        let mut short = good.clone();
+        short.data.truncate(100);
+        assert!(matches!(
+            node.on_cloud(&short, now),
+            Err(StitcherError::Malformed { source: CloudError::DataLength { .. }, .. })
+        ));
+        let mut step = good.clone();
+        step.point_step = 8;
+        assert!(matches!(
+            node.on_cloud(&step, now),
+            Err(StitcherError::Malformed { .. })
+        ));
+        let mut nan = good.clone();
+        for chunk in nan.data.chunks_exact_mut(16) {
+            chunk[..4].copy_from_slice(&f32::NAN.to_le_bytes());
+        }
+        assert!(matches!(
+            node.on_cloud(&nan, now),
+            Err(StitcherError::NoPoints { dropped: 307200, .. })
+        ));
+        let mut empty = good.clone();
+        (empty.width, empty.height, empty.row_step) = (0, 0, 0);
+        empty.data.clear();
+        assert!(matches!(
+            node.on_cloud(&empty, now),
+            Err(StitcherError::NoPoints { .. })
+        ));
+        let mut frame = good.clone();
+        frame.header.frame_id = "map".into();
+        let e = node.on_cloud(&frame, now).unwrap_err();
+        assert!(e.to_string().contains("\"map\""), "{e}");
+        assert_eq!(node.pending(), 0);
+
+        // A valid cloud without any transform is dropped after tf_wait_s.
+        node.on_cloud(&good, now).unwrap();
+        assert!(node.process(now + Duration::from_millis(100)).is_empty());
+        let out = node.process(now + Duration::from_secs(1));
+        let e = out.into_iter().next().unwrap().unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("no transform world <- camera_depth_optical_frame at 1.000000000"),
+            "{e}"
+        );
+        assert_eq!((node.pending(), node.views()), (0, 0));
+    }
+}

@@ -1,0 +1,257 @@
+//! `/viewpoint_policy`: serves `/viewpoint_policy/start_episode`, runs the episode loop
+//! over `/stitcher/reset`, `/camera_sim/reset_scene`, `/viewsphere/step`,
+//! `/stitcher/*_points` and `/synthesize_grasp`, and publishes `/grasp_result`.
+
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use tokio::sync::watch;
+use vantage_msgs::builtin_interfaces::Time;
+use vantage_msgs::sensor_msgs::PointCloud2;
+use vantage_msgs::std_srvs::{Trigger, TriggerRequest};
+use vantage_msgs::vantage_msgs::{
+    GraspResult, ResetScene, ResetSceneRequest, StartEpisode, StartEpisodeResponse,
+    SynthesizeGrasp, SynthesizeGraspRequest, SynthesizeGraspResponse, ViewsphereStep,
+};
+use vantage_msgs::RosService;
+use vantage_ros::ros2_client::{Client, Publisher};
+use vantage_ros::{NodeHandle, RosArgs, qos, shutdown_signal};
+use viewpoint_policy::{EpisodeSpec, Link, PolicyParams, failure, run_episode};
+
+type Node = NodeHandle<PolicyParams>;
+type ClientOf<S> = Client<<S as RosService>::Request, <S as RosService>::Response>;
+
+/// The DDS side shared by the episode tasks.
+struct Ros {
+    node: Node,
+    step: Publisher<ViewsphereStep>,
+    result: Publisher<GraspResult>,
+    reset_scene: ClientOf<ResetScene>,
+    reset_stitcher: ClientOf<Trigger>,
+    synthesize: ClientOf<SynthesizeGrasp>,
+    views: [watch::Receiver<Option<PointCloud2>>; 3],
+}
+
+/// [`Link`] for the blocking thread that runs the loop: each call blocks on the runtime.
+struct BlockingLink {
+    ros: Arc<Ros>,
+    rt: tokio::runtime::Handle,
+}
+
+impl Link for BlockingLink {
+    fn now(&self) -> Time {
+        Time::now()
+    }
+
+    fn send_step(&mut self, msg: ViewsphereStep) -> Result<(), String> {
+        self.ros.step.publish(msg).map_err(|e| format!("publish /viewsphere/step: {e}"))
+    }
+
+    fn wait_views(&mut self, after: Time, timeout: Duration) -> Result<[PointCloud2; 3], String> {
+        let mut views = self.ros.views.clone();
+        self.rt.block_on(async move {
+            let wait = async {
+                loop {
+                    let current: Vec<Option<PointCloud2>> =
+                        views.iter_mut().map(|v| v.borrow_and_update().clone()).collect();
+                    if let [Some(o), Some(t), Some(u)] = current.as_slice() {
+                        let s = o.header.stamp;
+                        if s > after && t.header.stamp == s && u.header.stamp == s {
+                            return Ok([o.clone(), t.clone(), u.clone()]);
+                        }
+                    }
+                    let [a, b, c] = &mut views;
+                    let changed = tokio::select! {
+                        r = a.changed() => r,
+                        r = b.changed() => r,
+                        r = c.changed() => r,
+                    };
+                    if changed.is_err() {
+                        return Err("the cloud subscriptions stopped".to_string());
+                    }
+                }
+            };
+            tokio::time::timeout(timeout, wait).await.unwrap_or_else(|_| {
+                Err(format!(
+                    "no fused clouds newer than {}.{:09} within {timeout:?} (are /camera_sim and /stitcher running?)",
+                    after.sec, after.nanosec
+                ))
+            })
+        })
+    }
+
+    fn synthesize(
+        &mut self,
+        req: SynthesizeGraspRequest,
+        timeout: Duration,
+    ) -> Result<SynthesizeGraspResponse, String> {
+        let ros = Arc::clone(&self.ros);
+        self.rt
+            .block_on(async move { ros.node.call(&ros.synthesize, req, timeout).await })
+            .map_err(|e| format!("/synthesize_grasp: {e}"))
+    }
+}
+
+#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
+async fn main() -> ExitCode {
+    match run().await {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("[FATAL] viewpoint_policy: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn subscribe(
+    node: &mut Node,
+    topic: &'static str,
+) -> anyhow::Result<watch::Receiver<Option<PointCloud2>>> {
+    let sub = node.subscription::<PointCloud2>(topic, qos::reliable_keep_last(1))?;
+    let (tx, rx) = watch::channel(None);
+    let log = node.logger();
+    tokio::spawn(async move {
+        loop {
+            match sub.async_take().await {
+                Ok((m, _)) => {
+                    if tx.send(Some(m)).is_err() {
+                        return;
+                    }
+                }
+                Err(e) => log.error(&format!("{topic}: {e}")),
+            }
+        }
+    });
+    Ok(rx)
+}
+
+async fn run() -> anyhow::Result<()> {
+    let (_rest, args) = RosArgs::from_env()?;
+    let mut node = Node::new("viewpoint_policy", &args)?;
+    let log = node.logger();
+    let params = node.params();
+    let robot = Arc::new(params.robot().map_err(|e| anyhow::anyhow!("viewpoint_policy parameter {e}"))?);
+    // A bad default policy is a start-up error, not a surprise at the first episode.
+    params
+        .build_policy("", 0)
+        .map_err(|e| anyhow::anyhow!("viewpoint_policy parameter policy {:?}: {e}", params.policy))?;
+    let views = [
+        subscribe(&mut node, "/stitcher/object_points")?,
+        subscribe(&mut node, "/stitcher/table_points")?,
+        subscribe(&mut node, "/stitcher/unexplored_points")?,
+    ];
+    let server = node.server::<StartEpisode>("~/start_episode")?;
+    let ros = Arc::new(Ros {
+        step: node.publisher("/viewsphere/step", qos::default())?,
+        result: node.publisher("/grasp_result", qos::transient_local())?,
+        reset_scene: node.client::<ResetScene>("/camera_sim/reset_scene")?,
+        reset_stitcher: node.client::<Trigger>("/stitcher/reset")?,
+        synthesize: node.client::<SynthesizeGrasp>("/synthesize_grasp")?,
+        views,
+        node,
+    });
+    let server = Arc::new(server);
+    let busy = Arc::new(AtomicBool::new(false));
+    log.info(&format!("viewpoint_policy up: policy {}", params.policy));
+
+    let shutdown = shutdown_signal();
+    tokio::pin!(shutdown);
+    loop {
+        let req = tokio::select! {
+            sig = &mut shutdown => {
+                log.info(&format!("shutting down ({sig:?})"));
+                return Ok(());
+            }
+            req = server.async_receive_request() => req,
+        };
+        let (id, req) = match req {
+            Ok(r) => r,
+            Err(e) => {
+                log.error(&format!("start_episode request: {e}"));
+                continue;
+            }
+        };
+        let params = ros.node.params();
+        let refuse = |reason: String| StartEpisodeResponse { accepted: false, reason };
+        let policy = match params.build_policy(&req.policy, req.seed) {
+            Ok(p) => p,
+            Err(e) => {
+                log.error(&format!("start_episode refused: {e}"));
+                let _ = server.async_send_response(id, refuse(e.to_string())).await;
+                continue;
+            }
+        };
+        if busy.swap(true, Ordering::SeqCst) {
+            let _ = server
+                .async_send_response(id, refuse("an episode is already running".into()))
+                .await;
+            continue;
+        }
+        let spec = EpisodeSpec {
+            object: req.object.clone(),
+            seed: req.seed,
+            policy: policy.name().to_string(),
+        };
+        let (ros, server, busy, log, robot) =
+            (Arc::clone(&ros), Arc::clone(&server), Arc::clone(&busy), log.clone(), Arc::clone(&robot));
+        tokio::spawn(async move {
+            let timeout = Duration::try_from_secs_f64(params.service_timeout_s).unwrap_or(Duration::from_secs(10));
+            let reset_time = Time::now();
+            // The stitcher first: the camera publishes the start view as it resets.
+            let reset = async {
+                let r = ros
+                    .node
+                    .call(&ros.reset_stitcher, TriggerRequest::default(), timeout)
+                    .await
+                    .map_err(|e| format!("/stitcher/reset: {e}"))?;
+                if !r.success {
+                    return Err(format!("/stitcher/reset: {}", r.message));
+                }
+                let reply = ros
+                    .node
+                    .call(&ros.reset_scene, ResetSceneRequest { object: req.object.clone(), seed: req.seed }, timeout)
+                    .await
+                    .map_err(|e| format!("/camera_sim/reset_scene: {e}"))?;
+                if !reply.success {
+                    return Err(format!("/camera_sim/reset_scene: {}", reply.reason));
+                }
+                Ok(reply)
+            };
+            let reply = match reset.await {
+                Ok(reply) => reply,
+                Err(reason) => {
+                    log.error(&format!("start_episode refused: {reason}"));
+                    let _ = server.async_send_response(id, refuse(reason)).await;
+                    busy.store(false, Ordering::SeqCst);
+                    return;
+                }
+            };
+            let accepted = StartEpisodeResponse { accepted: true, reason: String::new() };
+            if let Err(e) = server.async_send_response(id, accepted).await {
+                log.error(&format!("start_episode reply: {e}"));
+            }
+            log.info(&format!("episode: {} seed {} policy {}", spec.object, spec.seed, spec.policy));
+            let link = BlockingLink { ros: Arc::clone(&ros), rt: tokio::runtime::Handle::current() };
+            let (p, s) = (params.clone(), spec.clone());
+            let mut policy = policy;
+            let result = tokio::task::spawn_blocking(move || {
+                run_episode(link, &p, &robot, policy.as_mut(), &s, &reply, reset_time)
+            })
+            .await
+            .unwrap_or_else(|e| failure(&spec, format!("episode task failed: {e}"), Time::now(), &params.world_frame));
+            log.info(&format!(
+                "episode done: success {} after {} steps, directions {:?}{}",
+                result.success,
+                result.steps,
+                result.directions,
+                if result.reason.is_empty() { String::new() } else { format!(" ({})", result.reason) }
+            ));
+            if let Err(e) = ros.result.publish(result) {
+                log.error(&format!("publish /grasp_result: {e}"));
+            }
+            busy.store(false, Ordering::SeqCst);
+        });
+    }
+}
