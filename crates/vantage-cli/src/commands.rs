@@ -9,11 +9,11 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use vantage_episode::{
-    DatagenParams, Dataset, EpisodeConfig, EvalParams, Explore3dPolicy, ExploreParams, Method, evaluate as run_eval,
+    AlignedLearnedPolicy, DatagenParams, Dataset, EpisodeConfig, EvalParams, Explore3dPolicy, ExploreParams, Method, evaluate as run_eval,
     generate, success_by_object_svg, success_vs_steps_svg,
 };
 use vantage_policy::{
-    ComponentRule, Model, Policy, PolicySpec, SoftmaxParams, TrainParams, TrainingSample, cross_validate,
+    ComponentRule, LearnedPolicy, Model, Policy, PolicySpec, SoftmaxParams, TrainParams, TrainingSample, cross_validate,
     train as fit,
 };
 use vantage_sim::Robot;
@@ -69,6 +69,10 @@ pub struct TrainArgs {
     /// L2 penalty of the softmax classifier.
     #[arg(long, default_value_t = 1e-3)]
     l2: f64,
+    /// State representation: `paper` (the paper's world-aligned HAF state) or
+    /// `aligned` (the same 52 numbers in a frame turning with the camera).
+    #[arg(long, default_value = "paper")]
+    state: String,
 }
 
 /// Arguments of `vantage evaluate`.
@@ -151,7 +155,22 @@ pub fn build_policy(spec: &str, seed: u64, config: &EpisodeConfig) -> Result<Box
         let params = ExploreParams { intrinsics: config.camera.intrinsics.scaled(64, 48), ..Default::default() };
         return Ok(Box::new(Explore3dPolicy::new(params)));
     }
-    Ok(PolicySpec::parse(spec, Some(Path::new(DEFAULT_MODEL)))?.build(seed)?)
+    match PolicySpec::parse(spec, Some(Path::new(DEFAULT_MODEL)))? {
+        PolicySpec::Learned(path) => {
+            let model = Arc::new(Model::load(&path)?);
+            if is_aligned(&model) {
+                return Ok(Box::new(AlignedLearnedPolicy::new(model, "learned")));
+            }
+            Ok(Box::new(LearnedPolicy::new(model)))
+        }
+        other => Ok(other.build(seed)?),
+    }
+}
+
+/// Whether a model was trained on the camera-aligned state (`"state": "aligned"` in
+/// its provenance parameters, as `vantage train --state aligned` writes).
+fn is_aligned(model: &Model) -> bool {
+    model.provenance().params.get("state").and_then(|s| s.as_str()) == Some("aligned")
 }
 
 pub fn datagen(args: DatagenArgs, robot: &Arc<Robot>, config: &EpisodeConfig) -> Result<()> {
@@ -206,7 +225,12 @@ pub fn train(args: TrainArgs) -> Result<()> {
         let data = Dataset::load(dir).with_context(|| format!("loading {}", dir.display()))?;
         seeds.push(data.params.get("seed").and_then(|s| s.as_u64()).unwrap_or(0));
         for (s, l) in data.samples.iter().zip(&data.labels) {
-            samples.push(TrainingSample { state: s.paper_state(), label: l.label });
+            let state = match args.state.as_str() {
+                "paper" => s.paper_state(),
+                "aligned" => s.aligned_state(),
+                other => bail!("unknown --state {other:?}: expected paper or aligned"),
+            };
+            samples.push(TrainingSample { state, label: l.label });
         }
     }
     if samples.is_empty() {
@@ -225,6 +249,12 @@ pub fn train(args: TrainArgs) -> Result<()> {
     p.seed = seeds.first().copied().unwrap_or(0);
     p.code_version = code_version();
     p.created = now_utc();
+    if let serde_json::Value::Object(map) = &mut p.params {
+        map.insert("state".into(), serde_json::Value::String(args.state.clone()));
+        map.insert("cv_folds".into(), args.folds.into());
+        map.insert("cv_seed".into(), args.seed.into());
+        map.insert("cv_accuracy".into(), cv.accuracy_mean.into());
+    }
     if let Some(parent) = args.out.parent() {
         fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
     }
@@ -270,8 +300,9 @@ pub fn evaluate(args: EvaluateArgs, robot: &Arc<Robot>, config: &EpisodeConfig) 
                 let Some((_, path)) = models.iter().find(|(n, _)| n == other) else {
                     bail!("unknown method {other:?}: expected random, heuristic, learned, explore3d, oracle or a --model name")
                 };
-                let model = Model::load(path)?;
-                Method::Learned { name: other.to_string(), model: Arc::new(model) }
+                let model = Arc::new(Model::load(path)?);
+                let name = other.to_string();
+                if is_aligned(&model) { Method::AlignedLearned { name, model } } else { Method::Learned { name, model } }
             }
         });
     }

@@ -22,7 +22,8 @@ use serde::{Deserialize, Serialize};
 use vantage_core::{Cloud, Direction, Point};
 use vantage_perception::{STATE_LEN, state_vector};
 use vantage_policy::DirectionOutcome;
-use vantage_sim::Viewpoint;
+use nalgebra::Point3;
+use vantage_sim::{Viewpoint, Viewsphere};
 
 /// `format` of `manifest.json`.
 pub const DATASET_FORMAT: &str = "vantage-raw-data";
@@ -105,6 +106,17 @@ impl RawSample {
     pub fn paper_state(&self) -> [f32; STATE_LEN] {
         let (da, dp) = self.viewpoint.relative_to(&self.start);
         state_vector(&self.object_cloud, &self.unexplored, da, dp).map(|s| s.0).unwrap_or([0.0; STATE_LEN])
+    }
+
+    /// The camera-aligned state of this sample ([`crate::aligned_state`]).
+    pub fn aligned_state(&self) -> [f32; STATE_LEN] {
+        let sphere = Viewsphere {
+            centre: Point3::from(self.centre),
+            radius: self.radius,
+            max_polar: self.max_polar,
+        };
+        let camera = sphere.camera_pose(self.viewpoint);
+        crate::aligned_state(&self.object_cloud, &self.unexplored, &camera, self.viewpoint.relative_to(&self.start))
     }
 }
 
@@ -393,8 +405,14 @@ mod tests {
                 start: Viewpoint::new(rng.random_range(0.0..6.0), rng.random_range(0.3..1.3)),
                 viewpoint: Viewpoint::new(rng.random_range(0.0..6.0), rng.random_range(0.3..1.3)),
                 walk: (0..rng.random_range(0..4)).map(|_| Direction::ALL[rng.random_range(0..8)]).collect(),
-                object_cloud: random_cloud(&mut rng, rng.random_range(0..300)),
-                unexplored: random_cloud(&mut rng, rng.random_range(0..300)),
+                object_cloud: {
+                    let n = rng.random_range(0..300);
+                    random_cloud(&mut rng, n)
+                },
+                unexplored: {
+                    let n = rng.random_range(0..300);
+                    random_cloud(&mut rng, n)
+                },
             })
             .collect();
         let labels = (0..n)

@@ -10,7 +10,7 @@ use vantage_policy::{HeuristicPolicy, LearnedPolicy, Model, Policy, RandomPolicy
 use vantage_sim::{BuiltinObject, Robot};
 
 use crate::branch::{mix_seed, view};
-use crate::{EpisodeConfig, EpisodeError, Explore3dPolicy, ExploreParams, SimIo, ViewTarget, bfs_oracle, run_loop};
+use crate::{AlignedLearnedPolicy, EpisodeConfig, EpisodeError, Explore3dPolicy, ExploreParams, SimIo, ViewTarget, bfs_oracle, run_loop};
 
 /// Parameters of an evaluation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -63,6 +63,13 @@ pub enum Method {
         /// The model.
         model: Arc<Model>,
     },
+    /// A learned policy over the camera-aligned state ([`AlignedLearnedPolicy`]).
+    AlignedLearned {
+        /// Its name in the results.
+        name: String,
+        /// The model (trained on [`crate::aligned_state`]).
+        model: Arc<Model>,
+    },
     /// The 3D exploration heuristic ([`Explore3dPolicy`]).
     Explore3d,
     /// The BFS oracle ([`bfs_oracle`]).
@@ -75,7 +82,7 @@ impl Method {
         match self {
             Method::Random => "random",
             Method::Heuristic => "heuristic",
-            Method::Learned { name, .. } => name,
+            Method::Learned { name, .. } | Method::AlignedLearned { name, .. } => name,
             Method::Explore3d => "explore3d",
             Method::Oracle => "oracle",
         }
@@ -207,6 +214,7 @@ pub fn run_method(
         Method::Random => Box::new(RandomPolicy::new(start.seed)),
         Method::Heuristic => Box::new(HeuristicPolicy),
         Method::Learned { model, .. } => Box::new(LearnedPolicy::new(model.clone())),
+        Method::AlignedLearned { model, name } => Box::new(AlignedLearnedPolicy::new(model.clone(), name.clone())),
         Method::Explore3d => {
             let params = ExploreParams { intrinsics: config.camera.intrinsics.scaled(64, 48), ..Default::default() };
             Box::new(Explore3dPolicy::new(params))

@@ -47,7 +47,7 @@ impl Default for ExploreParams {
 /// );
 /// candidates[Direction::E.index()] = Some(look_down);
 /// let mut p = Explore3dPolicy::default();
-/// p.observe(&ViewGeometry { object: &object, unexplored: &unexplored, candidates: &candidates });
+/// p.observe(&ViewGeometry { object: &object, unexplored: &unexplored, camera: Pose::identity(), candidates: &candidates });
 /// let state = [0.0f32; STATE_LEN];
 /// assert_eq!(p.decide(&Decision { state: &state, step_index: 0, previous: None }), Direction::E);
 /// ```

@@ -5,7 +5,15 @@
 //! and the `viewpoint_policy` node drives the very same loop over DDS. The
 //! [`Stitcher`] is the fusion pipeline shared by the in-process runner and the
 //! `stitcher` node.
+//!
+//! Training and evaluation (docs/EVALUATION.md): [`generate`] produces labelled raw
+//! data (the paper's Appendix A) stored as a [`Dataset`]; [`evaluate`] runs the
+//! paper's protocol for a list of [`Method`]s, including the [`bfs_oracle`] and the
+//! [`Explore3dPolicy`]; [`success_by_object_svg`] and [`success_vs_steps_svg`] plot it.
+//! [`aligned_state`] / [`AlignedLearnedPolicy`] are a camera-aligned variant of the
+//! paper's state.
 
+mod aligned;
 mod branch;
 mod config;
 mod datagen;
@@ -19,6 +27,7 @@ mod runner;
 mod sim_io;
 mod stitch;
 
+pub use aligned::{AlignedLearnedPolicy, aligned_state};
 pub use datagen::{DatagenError, DatagenParams, generate};
 pub use dataset::{
     DATASET_FORMAT, DATASET_VERSION, DataProvenance, Dataset, DatasetError, LABELS_FORMAT, RawOutcome, RawSample,
@@ -36,5 +45,5 @@ pub use config::{EpisodeConfig, LoopConfig, SceneConfig};
 pub use runner::{
     EpisodeError, EpisodeIo, EpisodeTrace, Observation, StepRecord, ViewTarget, run_loop,
 };
-pub use sim_io::{SimIo, run_sim_episode, sample_scene};
+pub use sim_io::{Sampled, SimIo, StartView, run_sim_episode, sample_scene};
 pub use stitch::{StitchConfig, StitchError, Stitcher};

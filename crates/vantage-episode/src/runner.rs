@@ -132,7 +132,7 @@ impl EpisodeTrace {
 }
 
 /// Salt of the workspace-replacement RNG, so it is independent of the policy's own.
-const REPLACEMENT_SALT: u64 = 0x5EED_0F_57E9;
+const REPLACEMENT_SALT: u64 = 0x005E_ED0F_57E9;
 
 /// Runs one episode from `start` (a reachable viewpoint and its joints).
 ///
@@ -145,7 +145,7 @@ pub fn run_loop(
     policy: &mut dyn Policy,
     robot: &Robot,
     sphere: &Viewsphere,
-    start: (Viewpoint, Vec<f64>),
+    start: crate::StartView,
     cfg: &LoopConfig,
     names: (&str, u64),
 ) -> Result<EpisodeTrace, EpisodeError> {
@@ -203,7 +203,12 @@ pub fn run_loop(
                 let vp = sphere.step(target.viewpoint, d, step);
                 sphere.within_limits(vp).then(|| sphere.camera_pose(vp))
             });
-            policy.observe(&ViewGeometry { object: &obs.object, unexplored: &obs.unexplored, candidates: &candidates });
+            policy.observe(&ViewGeometry {
+                object: &obs.object,
+                unexplored: &obs.unexplored,
+                camera: sphere.camera_pose(target.viewpoint),
+                candidates: &candidates,
+            });
         }
         let proposed = policy.decide(&Decision { state: &state, step_index: k as usize, previous });
         record.proposed = Some(proposed);

@@ -11,8 +11,15 @@ use vantage_sim::{DepthCamera, Mesh, PoseSampling, Robot, Scene, TableSpec, View
 use crate::{EpisodeConfig, EpisodeError, EpisodeIo, EpisodeTrace, Observation, Stitcher, ViewTarget, run_loop};
 
 /// Seed salts, so that pose, start viewpoint and noise draw from independent streams.
-const POSE_SALT: u64 = 0x0B1E_C7;
-const START_SALT: u64 = 0x57A2_7;
+const POSE_SALT: u64 = 0x000B_1EC7;
+const START_SALT: u64 = 0x0005_7A27;
+
+/// A start view: a reachable viewpoint and the arm joints that reach it.
+pub type StartView = (Viewpoint, Vec<f64>);
+
+/// What scene sampling gives: the scene (or the world built on it), the viewsphere
+/// around the object, and the start view.
+pub type Sampled<T> = (T, Viewsphere, StartView);
 
 /// The simulated world of one episode: scene, arm, camera and the fusion state.
 ///
@@ -54,7 +61,7 @@ impl SimIo {
         seed: u64,
         robot: Arc<Robot>,
         config: &EpisodeConfig,
-    ) -> Result<(Self, Viewsphere, (Viewpoint, Vec<f64>)), EpisodeError> {
+    ) -> Result<Sampled<Self>, EpisodeError> {
         let (scene, sphere, start) = sample_scene(object, seed, &robot, config)?;
         let io = Self::new(scene, robot, config, seed)?;
         Ok((io, sphere, start))
@@ -102,7 +109,7 @@ pub fn sample_scene(
     seed: u64,
     robot: &Robot,
     config: &EpisodeConfig,
-) -> Result<(Scene, Viewsphere, (Viewpoint, Vec<f64>)), EpisodeError> {
+) -> Result<Sampled<Scene>, EpisodeError> {
     let setup = |e: &dyn std::fmt::Display| EpisodeError::Setup(format!("{object} seed {seed}: {e}"));
     let mesh = vantage_sim::object_mesh(object).map_err(|e| setup(&e))?;
     let sampling = PoseSampling {

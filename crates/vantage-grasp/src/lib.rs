@@ -11,8 +11,9 @@
 //! Frames: the world has `z` up with the table top at `z = 0`; a grasp pose is
 //! world <- TCP, the TCP frame being described on [`GripperGeometry`].
 //!
-//! The pair search alone is [`score_pairs`]. Downsampling and normal estimation are
-//! local stand-ins (private module `surface`) for the `vantage-perception` versions.
+//! The pair search alone is [`score_pairs`]. Downsampling, normal estimation and the
+//! neighbour grids are `vantage-perception`'s ([`vantage_perception::voxel_downsample`],
+//! [`vantage_perception::estimate_normals`], [`vantage_perception::PointGrid`]).
 
 mod gripper;
 mod pairs;

@@ -5,7 +5,8 @@ use nalgebra::Vector3;
 use vantage_core::Point;
 
 use crate::quality::quality_from_cosines;
-use crate::surface::Grid;
+use vantage_perception::PointGrid;
+
 use crate::{GraspError, GraspParams};
 
 /// A contact pair and its antipodal quality.
@@ -34,7 +35,8 @@ pub struct PairScores {
 
 /// Scores every pair of oriented points between `params.min_width` and
 /// `params.max_width()` apart with the antipodal metric, visiting only nearby pairs
-/// through a uniform grid (cells as large as the widest pair), and keeps the best.
+/// through a uniform grid ([`vantage_perception::PointGrid::for_each_pair_within`]),
+/// and keeps the best.
 ///
 /// Normals need not be unit length; points with a non-finite coordinate or a zero or
 /// non-finite normal take part in no pair.
@@ -71,7 +73,7 @@ pub fn score_pairs(
             kept_normals.push(n / len);
         }
     }
-    let mut scores = score_unit_pairs(&kept_points, &kept_normals, params);
+    let mut scores = score_unit_pairs(&kept_points, &kept_normals, params)?;
     let remap = |s: &mut ScoredPair| (s.a, s.b) = (kept[s.a], kept[s.b]);
     scores.best.iter_mut().for_each(remap);
     scores.best_overall.iter_mut().for_each(remap);
@@ -79,11 +81,14 @@ pub fn score_pairs(
 }
 
 /// [`score_pairs`] for finite points with unit normals and valid `params`.
+///
+/// # Errors
+/// [`GraspError::Perception`] only beyond `u32::MAX` points (the grid's limit).
 pub(crate) fn score_unit_pairs(
     points: &[Point],
     normals: &[Vector3<f32>],
     params: &GraspParams,
-) -> PairScores {
+) -> Result<PairScores, GraspError> {
     // Heap entries order by quality (the bit pattern of a non-negative float orders
     // like its value), then by indices: a min-heap of the best `max_candidates`.
     type Entry = Reverse<(u32, u32, u32)>;
@@ -92,10 +97,9 @@ pub(crate) fn score_unit_pairs(
     let threshold = params.quality_threshold;
     // Cells of half the widest pair: a query box then spans 4-5 cells per axis and
     // holds few points beyond the query sphere.
-    let grid = Grid::build(points, 0.5 * max_w);
-    let reach = Vector3::repeat(max_w);
+    let grid = PointGrid::new(points, 0.5 * max_w)?;
     let mut heap: BinaryHeap<Entry> = BinaryHeap::with_capacity(params.max_candidates + 1);
-    // Best pair so far as (quality, slot, slot).
+    // Best pair so far as (quality, a, b).
     let mut best: Option<(f32, u32, u32)> = None;
     let mut scored = 0usize;
     // A pair can only matter if its quality reaches `gate`; it needs both angles below
@@ -105,59 +109,53 @@ pub(crate) fn score_unit_pairs(
     let mut gate = f32::NEG_INFINITY;
     // `min_cos` squared, negative (always passing) while no bound applies.
     let mut min_cos2 = -1.0f32;
-    for (si, (id_a, pa)) in grid.sorted().enumerate() {
-        let na = normals[id_a as usize];
-        grid.visit_after(si, &(pa - reach), &(pa + reach), |sj, pb| {
-            let line = pb - pa;
-            let d2 = line.norm_squared();
-            if d2 < min2 || d2 > max2 {
-                return;
-            }
-            scored += 1;
-            let da = line.dot(&na);
-            if da * da < min_cos2 * d2 {
-                return;
-            }
-            let db = line.dot(&normals[grid.id(sj) as usize]);
-            if db * db < min_cos2 * d2 {
-                return;
-            }
-            let inv = 1.0 / d2.sqrt();
-            let q = quality_from_cosines(da.abs() * inv, db.abs() * inv);
-            if best.is_none_or(|(bq, ..)| q > bq) {
-                best = Some((q, si as u32, sj as u32));
-            }
-            if q >= threshold {
-                let entry = Reverse((q.to_bits(), si as u32, sj as u32));
-                if heap.len() < params.max_candidates {
-                    heap.push(entry);
-                } else if heap.peek().is_some_and(|worst| entry < *worst) {
-                    heap.pop();
-                    heap.push(entry);
-                }
-            }
-            let new_gate = if heap.len() >= params.max_candidates {
-                heap.peek()
-                    .map_or(threshold, |Reverse((bits, ..))| f32::from_bits(*bits))
-            } else {
-                best.map_or(f32::NEG_INFINITY, |(bq, ..)| bq.min(threshold))
-            };
-            if new_gate != gate {
-                gate = new_gate;
-                let c = cos_gate(gate);
-                min_cos2 = if c > 0.0 { c * c } else { -1.0 };
-            }
-        });
-    }
-    let pair = |q: f32, si: u32, sj: u32| {
-        let (a, b) = (grid.id(si as usize) as usize, grid.id(sj as usize) as usize);
-        ScoredPair {
-            a: a.min(b),
-            b: a.max(b),
-            quality: q,
+    grid.for_each_pair_within(max_w, |a, b, d2| {
+        if d2 < min2 || d2 > max2 {
+            return;
         }
+        let (a, b) = (a.min(b), a.max(b));
+        let line = points[b] - points[a];
+        scored += 1;
+        let da = line.dot(&normals[a]);
+        if da * da < min_cos2 * d2 {
+            return;
+        }
+        let db = line.dot(&normals[b]);
+        if db * db < min_cos2 * d2 {
+            return;
+        }
+        let inv = 1.0 / d2.sqrt();
+        let q = quality_from_cosines(da.abs() * inv, db.abs() * inv);
+        if best.is_none_or(|(bq, ..)| q > bq) {
+            best = Some((q, a as u32, b as u32));
+        }
+        if q >= threshold {
+            let entry = Reverse((q.to_bits(), a as u32, b as u32));
+            if heap.len() < params.max_candidates {
+                heap.push(entry);
+            } else if heap.peek().is_some_and(|worst| entry < *worst) {
+                heap.pop();
+                heap.push(entry);
+            }
+        }
+        let new_gate = if heap.len() >= params.max_candidates {
+            heap.peek()
+                .map_or(threshold, |Reverse((bits, ..))| f32::from_bits(*bits))
+        } else {
+            best.map_or(f32::NEG_INFINITY, |(bq, ..)| bq.min(threshold))
+        };
+        if new_gate != gate {
+            gate = new_gate;
+            let c = cos_gate(gate);
+            min_cos2 = if c > 0.0 { c * c } else { -1.0 };
+        }
+    });
+    let pair = |q: f32, a: u32, b: u32| ScoredPair {
+        a: a as usize,
+        b: b as usize,
+        quality: q,
     };
-    PairScores {
+    Ok(PairScores {
         best: heap
             .into_sorted_vec()
             .into_iter()
@@ -165,7 +163,7 @@ pub(crate) fn score_unit_pairs(
             .collect(),
         best_overall: best.map(|(q, i, j)| pair(q, i, j)),
         pairs_scored: scored,
-    }
+    })
 }
 
 #[cfg(test)]

@@ -6,7 +6,11 @@ use vantage_core::{Cloud, Point, Pose};
 
 use crate::gripper::{Gripper, approach_directions, tcp_pose};
 use crate::pairs::{ScoredPair, score_unit_pairs};
-use crate::surface::{Grid, bounds, estimate_normals, principal_axis, voxel_downsample};
+use vantage_perception::{
+    NormalParams, PerceptionError, PointGrid, estimate_normals, orient_normals_outward,
+};
+
+use crate::surface::{bounds, centroid, downsample, principal_axis};
 use crate::{GraspParams, ParamsError};
 
 /// A parallel-jaw grasp of two contacts.
@@ -86,6 +90,10 @@ pub enum GraspError {
     /// The parameters are unusable.
     #[error("invalid grasp parameters: {0}")]
     InvalidParams(#[from] ParamsError),
+    /// A perception step (downsampling, normals, neighbour grids) failed, e.g. on an
+    /// object point more than about a million voxels from the others.
+    #[error("perception step failed: {0}")]
+    Perception(#[from] PerceptionError),
     /// [`score_pairs`](crate::score_pairs) got a normal per point count that differs.
     #[error("{points} points but {normals} normals")]
     LengthMismatch {
@@ -155,8 +163,8 @@ pub fn synthesize(
     params: &GraspParams,
 ) -> Result<GraspOutcome, GraspError> {
     params.validate()?;
-    let object_points = voxel_downsample(&object.points, params.voxel);
-    let contacts = usable_contacts(&object_points, params);
+    let object_points = downsample(&object.points, params.voxel)?;
+    let contacts = usable_contacts(&object_points, params)?;
     let fail = |reason, grasp, pairs_scored, candidates_checked| GraspOutcome {
         success: false,
         grasp,
@@ -172,7 +180,7 @@ pub fn synthesize(
         };
         return Ok(fail(reason, None, 0, 0));
     }
-    let scores = score_unit_pairs(&contacts.points, &contacts.normals, params);
+    let scores = score_unit_pairs(&contacts.points, &contacts.normals, params)?;
     let pairs_scored = scores.pairs_scored;
     let Some(best) = scores.best_overall else {
         let reason = FailReason::NoPairInWidthRange {
@@ -195,7 +203,7 @@ pub fn synthesize(
         return Ok(fail(reason, Some(grasp), pairs_scored, 0));
     }
 
-    let obstacles = Obstacles::new(&object_points, &table.points, &unexplored.points, params);
+    let obstacles = Obstacles::new(&object_points, &table.points, &unexplored.points, params)?;
     let major = principal_axis(&object_points).map(|v| v.cast::<f64>());
     let mut checked = 0;
     for pair in &scores.best {
@@ -246,35 +254,64 @@ fn make_grasp(contacts: &Contacts, pair: &ScoredPair, approach: &Vector3<f64>) -
     }
 }
 
-/// The downsampled points that can take a finger pad, with their normals.
-fn usable_contacts(points: &[Point], params: &GraspParams) -> Contacts {
-    let surface = estimate_normals(points, params.normal_k, params.normal_radius);
+/// The downsampled points that can take a finger pad, with their normals oriented
+/// away from the centroid.
+fn usable_contacts(points: &[Point], params: &GraspParams) -> Result<Contacts, GraspError> {
+    let normal_params = NormalParams {
+        k: params.normal_k,
+        radius: params.normal_radius,
+    };
+    let mut surface = estimate_normals(points, &normal_params)?;
+    if let Some(centre) = centroid(points) {
+        orient_normals_outward(points, &mut surface, &centre)?;
+    }
+    // `neighbours` counts the point itself and at most `normal_k` points: when the
+    // patch needs more, the points within the radius are counted separately.
+    let needed = params.min_patch_neighbours + 1;
+    let grid = if needed > params.normal_k {
+        Some(PointGrid::new(points, params.normal_radius)?)
+    } else {
+        None
+    };
     let mut contacts = Contacts {
         points: Vec::new(),
         normals: Vec::new(),
     };
     for (p, s) in points.iter().zip(surface) {
-        if let Some(s) = s
-            && s.curvature <= params.max_curvature
-            && s.neighbours >= params.min_patch_neighbours
-        {
+        if !(s.is_valid() && s.curvature <= params.max_curvature) {
+            continue;
+        }
+        let patch = match &grid {
+            None => s.neighbours as usize,
+            Some(grid) => {
+                let mut n = 0;
+                grid.for_each_within(p, params.normal_radius, |_| n += 1);
+                n
+            }
+        };
+        if patch >= needed {
             contacts.points.push(*p);
             contacts.normals.push(s.normal);
         }
     }
-    contacts
+    Ok(contacts)
 }
 
 /// Every point a gripper must not touch, in one grid.
 struct Obstacles {
-    grid: Grid,
+    grid: PointGrid,
 }
 
 impl Obstacles {
     /// Collects the points that a gripper holding the object could reach: those within
     /// the gripper's radius (around any TCP, i.e. any contact midpoint) of the object's
     /// bounds.
-    fn new(object: &[Point], table: &[Point], unexplored: &[Point], params: &GraspParams) -> Self {
+    fn new(
+        object: &[Point],
+        table: &[Point],
+        unexplored: &[Point],
+        params: &GraspParams,
+    ) -> Result<Self, PerceptionError> {
         let gripper = Gripper::new(&params.gripper, params.opening);
         let radius = gripper
             .local_corners()
@@ -283,6 +320,7 @@ impl Obstacles {
         let (lo, hi) = bounds(object).unwrap_or((Point::origin(), Point::origin()));
         let margin = Vector3::repeat(radius);
         let (lo, hi) = (lo - margin, hi + margin);
+        // Also drops non-finite points: every comparison with NaN fails.
         let inside = |p: &&Point| (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k]);
         let points: Vec<Point> = object
             .iter()
@@ -292,9 +330,9 @@ impl Obstacles {
             .copied()
             .collect();
         // About 2 cm cells: a gripper's bounds then cover ~10^3 cells.
-        Self {
-            grid: Grid::build(&points, 0.02),
-        }
+        Ok(Self {
+            grid: PointGrid::new(&points, 0.02)?,
+        })
     }
 
     /// Whether the gripper at `world_from_tcp` touches a point or dips below `z = 0`.
@@ -312,9 +350,8 @@ impl Obstacles {
         }
         let tcp_from_world = world_from_tcp.inverse();
         self.grid
-            .visit(&lo, &hi, |_, p| {
-                let in_bounds = (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k]);
-                if in_bounds && gripper.contains_local_point(&(tcp_from_world * p)) {
+            .try_for_each_in_box(&lo, &hi, |_, p| {
+                if gripper.contains_local_point(&(tcp_from_world * p)) {
                     ControlFlow::Break(())
                 } else {
                     ControlFlow::Continue(())

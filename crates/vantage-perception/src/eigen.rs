@@ -3,13 +3,21 @@
 use nalgebra::Vector3;
 
 /// A symmetric 3x3 matrix's eigenvalues, ascending, and a unit eigenvector of the
-/// smallest one.
+/// smallest one (for a covariance: the normal of the best-fit plane).
 ///
 /// Uses the trigonometric solution of the characteristic cubic (Smith 1961) and takes
 /// the eigenvector as the largest cross product of two rows of `A - λ0 I`. When the
 /// smallest eigenvalue is repeated the eigenvector is any unit vector of its
-/// eigenspace; an all-zero matrix gives `+z`.
-pub(crate) fn smallest_eigen(a: &[[f64; 3]; 3]) -> ([f64; 3], Vector3<f64>) {
+/// eigenspace; an all-zero (or non-finite) matrix gives zero eigenvalues and `+z`.
+/// Only the upper triangle's values matter if `a` is symmetric, which it must be.
+///
+/// ```
+/// use vantage_perception::smallest_eigen;
+/// let (values, v) = smallest_eigen(&[[2.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 1.0]]);
+/// assert!((values[0] - 1.0).abs() < 1e-12 && (values[2] - 3.0).abs() < 1e-12);
+/// assert!(v.z.abs() > 1.0 - 1e-12);
+/// ```
+pub fn smallest_eigen(a: &[[f64; 3]; 3]) -> ([f64; 3], Vector3<f64>) {
     let scale = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
     if scale == 0.0 || !scale.is_finite() {
         return ([0.0; 3], Vector3::z());
@@ -72,6 +80,23 @@ pub(crate) fn smallest_eigen(a: &[[f64; 3]; 3]) -> ([f64; 3], Vector3<f64>) {
     ([l0 * scale, l1 * scale, l2 * scale], v)
 }
 
+/// A symmetric 3x3 matrix's eigenvalues, ascending, and a unit eigenvector of the
+/// largest one (for a covariance: the major principal axis).
+///
+/// The smallest eigenpair of `-a` through [`smallest_eigen`], so the same caveats
+/// apply: a repeated largest eigenvalue gives any unit vector of its eigenspace.
+///
+/// ```
+/// use vantage_perception::largest_eigen;
+/// let (values, v) = largest_eigen(&[[2.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 1.0]]);
+/// assert!((values[0] - 1.0).abs() < 1e-12 && (values[2] - 3.0).abs() < 1e-12);
+/// assert!(v.y.abs() > 1.0 - 1e-12);
+/// ```
+pub fn largest_eigen(a: &[[f64; 3]; 3]) -> ([f64; 3], Vector3<f64>) {
+    let (neg, v) = smallest_eigen(&a.map(|row| row.map(|x| -x)));
+    ([-neg[2], -neg[1], -neg[0]], v)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -120,6 +145,21 @@ mod tests {
                 v.dot(&expected).abs() > 1.0 - 1e-6,
                 "case {case}: vector {v:?} vs {expected:?}, values {ev:?}"
             );
+            if sorted[2] - sorted[1] > 0.05 {
+                // A well-separated largest eigenvalue: its eigenvector is determined.
+                let (big_vals, big) = largest_eigen(&arr);
+                let (k, _) = ev
+                    .iter()
+                    .enumerate()
+                    .max_by(|x, y| x.1.total_cmp(y.1))
+                    .unwrap_or((0, &0.0));
+                let want = rot.matrix().column(k).into_owned();
+                assert!(
+                    big.dot(&want).abs() > 1.0 - 1e-6
+                        && big_vals.iter().zip(vals).all(|(x, y)| (x - y).abs() < 1e-9),
+                    "case {case}: largest {big:?} vs {want:?}, values {ev:?}"
+                );
+            }
         }
     }
 

@@ -18,6 +18,7 @@ mod plane;
 mod unexplored;
 mod voxel;
 
+pub use eigen::{largest_eigen, smallest_eigen};
 pub use error::PerceptionError;
 pub use haf::{
     HAF_CELLS, HAF_SIDE, HafGrid, STATE_LEN, State, UNEXPLORED_GRID_SCALE, haf, state_vector,

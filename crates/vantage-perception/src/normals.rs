@@ -1,5 +1,7 @@
 //! A uniform-grid neighbour index and PCA normal estimation.
 
+use std::ops::ControlFlow;
+
 use nalgebra::Vector3;
 use vantage_core::Point;
 
@@ -140,7 +142,7 @@ impl PointGrid {
     /// As [`PointGrid::for_each_within`], also passing the squared distance.
     pub fn for_each_within_d2(&self, p: &Point, r: f32, mut f: impl FnMut(usize, f32)) {
         let r2 = r * r;
-        self.for_each_range(p, r, |range| {
+        self.for_each_range_ball(p, r, |range| {
             for i in range {
                 let d2 = self.dist2(i, p);
                 if d2 <= r2 {
@@ -150,19 +152,20 @@ impl PointGrid {
         });
     }
 
-    /// Replaces `out` with `(squared distance, index)` of every point within `r` of `p`.
+    /// Replaces `out` with `(squared distance, sorted slot)` of every point within `r`
+    /// of `p`.
     ///
     /// Branch-free over the candidates, which makes it several times faster than
     /// [`PointGrid::for_each_within_d2`] when many candidates fail the distance test.
-    pub(crate) fn collect_within(&self, p: &Point, r: f32, out: &mut Vec<(f32, u32)>) {
+    fn collect_slots_within(&self, p: &Point, r: f32, out: &mut Vec<(f32, u32)>) {
         out.clear();
         let r2 = r * r;
-        self.for_each_range(p, r, |range| {
+        self.for_each_range_ball(p, r, |range| {
             let mut len = out.len();
             out.resize(len + range.len(), (0.0, 0));
             for i in range {
                 let d2 = self.dist2(i, p);
-                out[len] = (d2, self.ids[i]);
+                out[len] = (d2, i as u32);
                 len += usize::from(d2 <= r2);
             }
             out.truncate(len);
@@ -175,34 +178,121 @@ impl PointGrid {
         dx * dx + dy * dy + dz * dz
     }
 
-    /// Calls `f` with each contiguous range of entries of the cells overlapping the box
-    /// `p ± r`.
-    fn for_each_range(&self, p: &Point, r: f32, mut f: impl FnMut(std::ops::Range<usize>)) {
-        if r.is_nan() || r < 0.0 || self.ids.is_empty() || !p.iter().all(|c| c.is_finite()) {
-            return;
+    /// Calls `f(i, j, d2)` once for every unordered pair of distinct indexed points
+    /// within distance `r` of each other (inclusive), `d2` being their squared
+    /// distance. Each pair is visited from one end only, so this does about half the
+    /// distance tests of a [`PointGrid::for_each_within_d2`] query per point. The order
+    /// of the pairs and of `i`, `j` within a pair is unspecified (but deterministic).
+    /// A negative or NaN `r` finds nothing.
+    ///
+    /// ```
+    /// use vantage_core::Point;
+    /// use vantage_perception::PointGrid;
+    /// let pts = [Point::new(0.0, 0.0, 0.0), Point::new(0.01, 0.0, 0.0), Point::new(0.5, 0.0, 0.0)];
+    /// let grid = PointGrid::new(&pts, 0.02).unwrap();
+    /// let mut pairs = Vec::new();
+    /// grid.for_each_pair_within(0.02, |i, j, _| pairs.push((i.min(j), i.max(j))));
+    /// assert_eq!(pairs, [(0, 1)]);
+    /// ```
+    pub fn for_each_pair_within(&self, r: f32, mut f: impl FnMut(usize, usize, f32)) {
+        let r2 = r * r;
+        for s in 0..self.ids.len() {
+            let p = self.point(s);
+            let (lo, hi) = (p.map(|c| c - r), p.map(|c| c + r));
+            self.for_each_range(&lo, &hi, |range| {
+                for t in range.start.max(s + 1)..range.end {
+                    let d2 = self.dist2(t, &p);
+                    if d2 <= r2 {
+                        f(self.ids[s] as usize, self.ids[t] as usize, d2);
+                    }
+                }
+            });
         }
-        let mut lo = [0usize; 3];
-        let mut hi = [0usize; 3];
-        for a in 0..3 {
-            let l = ((p[a] - r - self.origin[a]) * self.inv_cell).floor();
-            let h = ((p[a] + r - self.origin[a]) * self.inv_cell).floor();
-            let max = (self.dims[a] - 1) as f32;
-            if h < 0.0 || l > max {
+    }
+
+    /// Calls `f(i, point)` for the indexed points inside the axis-aligned box
+    /// `[lo, hi]` (inclusive) until `f` breaks, and returns the break (or
+    /// `Continue`). The order is unspecified. A box with a NaN corner finds nothing.
+    ///
+    /// ```
+    /// use std::ops::ControlFlow;
+    /// use vantage_core::Point;
+    /// use vantage_perception::PointGrid;
+    /// let pts = [Point::new(0.0, 0.0, 0.0), Point::new(0.01, 0.0, 0.0), Point::new(0.5, 0.0, 0.0)];
+    /// let grid = PointGrid::new(&pts, 0.02).unwrap();
+    /// let (lo, hi) = (Point::new(0.4, -0.1, -0.1), Point::new(0.6, 0.1, 0.1));
+    /// let found = grid.try_for_each_in_box(&lo, &hi, |i, _| ControlFlow::Break(i));
+    /// assert_eq!(found, ControlFlow::Break(2));
+    /// ```
+    pub fn try_for_each_in_box<B>(
+        &self,
+        lo: &Point,
+        hi: &Point,
+        mut f: impl FnMut(usize, &Point) -> ControlFlow<B>,
+    ) -> ControlFlow<B> {
+        let mut out = ControlFlow::Continue(());
+        self.for_each_range(lo, hi, |range| {
+            if out.is_break() {
                 return;
             }
-            lo[a] = l.max(0.0) as usize;
-            hi[a] = h.min(max) as usize;
+            for i in range {
+                let q = self.point(i);
+                let inside = (q.x >= lo.x && q.x <= hi.x)
+                    & (q.y >= lo.y && q.y <= hi.y)
+                    & (q.z >= lo.z && q.z <= hi.z);
+                if inside && let ControlFlow::Break(b) = f(self.ids[i] as usize, &q) {
+                    out = ControlFlow::Break(b);
+                    return;
+                }
+            }
+        });
+        out
+    }
+
+    /// The point stored at sorted slot `i`.
+    #[inline]
+    fn point(&self, i: usize) -> Point {
+        Point::new(self.xs[i], self.ys[i], self.zs[i])
+    }
+
+    /// Calls `f` with each contiguous range of entries of the cells overlapping the box
+    /// `[lo, hi]`; nothing for an empty index or a box with a NaN corner.
+    fn for_each_range(&self, lo: &Point, hi: &Point, mut f: impl FnMut(std::ops::Range<usize>)) {
+        if self.ids.is_empty() {
+            return;
         }
-        for z in lo[2]..=hi[2] {
-            for y in lo[1]..=hi[1] {
+        let mut first = [0usize; 3];
+        let mut last = [0usize; 3];
+        for a in 0..3 {
+            let l = ((lo[a] - self.origin[a]) * self.inv_cell).floor();
+            let h = ((hi[a] - self.origin[a]) * self.inv_cell).floor();
+            let max = (self.dims[a] - 1) as f32;
+            // NaN compares as unordered and returns too.
+            if l.partial_cmp(&h).is_none_or(|o| o.is_gt()) || h < 0.0 || l > max {
+                return;
+            }
+            first[a] = l.max(0.0) as usize;
+            last[a] = h.min(max) as usize;
+        }
+        for z in first[2]..=last[2] {
+            for y in first[1]..=last[1] {
                 let row = (z * self.dims[1] + y) * self.dims[0];
-                let start = self.starts[row + lo[0]] as usize;
-                let end = self.starts[row + hi[0] + 1] as usize;
+                let start = self.starts[row + first[0]] as usize;
+                let end = self.starts[row + last[0] + 1] as usize;
                 if start < end {
                     f(start..end);
                 }
             }
         }
+    }
+
+    /// [`PointGrid::for_each_range`] over the box `p ± r`; nothing for a negative or NaN
+    /// `r` or a non-finite `p`.
+    fn for_each_range_ball(&self, p: &Point, r: f32, f: impl FnMut(std::ops::Range<usize>)) {
+        if r.is_nan() || r < 0.0 || !p.iter().all(|c| c.is_finite()) {
+            return;
+        }
+        self.for_each_range(&p.map(|c| c - r), &p.map(|c| c + r), f);
     }
 }
 
@@ -227,8 +317,9 @@ impl Default for NormalParams {
 /// The local surface estimate at one point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NormalEstimate {
-    /// Unit normal, or zero when fewer than 3 neighbours were found. Its sign is
-    /// arbitrary until oriented ([`orient_normals_towards`], [`orient_normals_outward`]).
+    /// Unit normal, or zero when the neighbours define no plane: fewer than 3 of them,
+    /// or all (nearly) coincident or collinear. Its sign is arbitrary until oriented
+    /// ([`orient_normals_towards`], [`orient_normals_outward`]).
     pub normal: Vector3<f32>,
     /// Surface variation `λ0 / (λ0 + λ1 + λ2)` of the neighbourhood covariance, in
     /// `[0, 1/3]` (0 on a plane); 0 when not estimated.
@@ -238,15 +329,24 @@ pub struct NormalEstimate {
 }
 
 impl NormalEstimate {
-    /// Whether the estimate had enough neighbours (3) to define a normal.
+    /// No estimate: zero normal, curvature and neighbours.
+    const NONE: NormalEstimate = NormalEstimate {
+        normal: Vector3::new(0.0, 0.0, 0.0),
+        curvature: 0.0,
+        neighbours: 0,
+    };
+
+    /// Whether the neighbours defined a normal (at least 3 of them, spanning a plane).
     pub fn is_valid(&self) -> bool {
-        self.neighbours >= 3
+        self.normal != Vector3::zeros()
     }
 }
 
 /// Estimates a normal at every point from the PCA of its `k` nearest neighbours within
 /// `radius` (the normal is the covariance's smallest eigenvector, from a closed-form
-/// symmetric 3x3 solver).
+/// symmetric 3x3 solver). A point whose neighbours span no plane (fewer than 3, or
+/// all nearly coincident or collinear) gets a zero normal (see
+/// [`NormalEstimate::is_valid`]).
 ///
 /// # Errors
 /// [`PerceptionError::InvalidParameter`] for `k == 0` or a bad radius and
@@ -274,53 +374,62 @@ pub fn estimate_normals(
     // Cells of half the radius: the visited boxes hug the query ball more tightly.
     let grid = PointGrid::new(points, params.radius * 0.5)?;
     let mut near: Vec<(f32, u32)> = Vec::with_capacity(256);
+    let mut out = vec![NormalEstimate::NONE; points.len()];
     // When a smaller ball already holds k points, the k nearest are all inside it, so
     // each query first tries a ball slightly larger than the previous query's k-th
     // neighbour distance and falls back to the full radius only when it holds fewer
     // than k points. The result is exact; only the work depends on the guess.
+    // Queries run in the grid's cell order: consecutive queries then share their
+    // neighbours (hot in cache) and their k-th neighbour distance (a good guess).
     let mut guess = params.radius;
-    Ok(points
-        .iter()
-        .map(|p| {
-            grid.collect_within(p, guess, &mut near);
-            if near.len() < params.k && guess < params.radius {
-                grid.collect_within(p, params.radius, &mut near);
-            }
-            if near.len() >= params.k {
-                near.select_nth_unstable_by(params.k - 1, |a, b| a.0.total_cmp(&b.0));
-                near.truncate(params.k);
-                let kth = near[params.k - 1].0.sqrt();
-                guess = (kth * 1.25).min(params.radius);
-            }
-            estimate_one(points, p, &near)
-        })
-        .collect())
+    for slot in 0..grid.len() {
+        let p = grid.point(slot);
+        grid.collect_slots_within(&p, guess, &mut near);
+        if near.len() < params.k && guess < params.radius {
+            grid.collect_slots_within(&p, params.radius, &mut near);
+        }
+        if near.len() >= params.k {
+            near.select_nth_unstable_by(params.k - 1, |a, b| a.0.total_cmp(&b.0));
+            near.truncate(params.k);
+            let kth = near[params.k - 1].0.sqrt();
+            guess = (kth * 1.25).min(params.radius);
+        }
+        out[grid.ids[slot] as usize] = estimate_one(&grid, &p, &near);
+    }
+    Ok(out)
 }
 
-/// PCA of the neighbours `near` (indices into `points`) around `p`.
-fn estimate_one(points: &[Point], p: &Point, near: &[(f32, u32)]) -> NormalEstimate {
+/// Relative size `λ1 / (λ0 + λ1 + λ2)` below which a neighbourhood is taken as a line
+/// or a single point (no plane, no normal). Well above the rounding noise of the `f32`
+/// covariance sums (about 1e-7), well below any real surface patch (a strip 1000 times
+/// longer than wide is at 1e-6).
+const MIN_PLANARITY: f64 = 1e-6;
+
+/// PCA of the neighbours `near` (sorted slots of `grid`) around `p`.
+fn estimate_one(grid: &PointGrid, p: &Point, near: &[(f32, u32)]) -> NormalEstimate {
     let count = near.len() as u32;
+    let none = NormalEstimate {
+        neighbours: count,
+        ..NormalEstimate::NONE
+    };
     if count < 3 {
-        return NormalEstimate {
-            normal: Vector3::zeros(),
-            curvature: 0.0,
-            neighbours: count,
-        };
+        return none;
     }
     // Offsets from the query point keep the f32 sums well conditioned.
     let mut s = [0.0f32; 3];
     let mut ss = [0.0f32; 6];
     for &(_, i) in near {
-        let v = points[i as usize] - p;
-        s[0] += v.x;
-        s[1] += v.y;
-        s[2] += v.z;
-        ss[0] += v.x * v.x;
-        ss[1] += v.x * v.y;
-        ss[2] += v.x * v.z;
-        ss[3] += v.y * v.y;
-        ss[4] += v.y * v.z;
-        ss[5] += v.z * v.z;
+        let i = i as usize;
+        let v = [grid.xs[i] - p.x, grid.ys[i] - p.y, grid.zs[i] - p.z];
+        s[0] += v[0];
+        s[1] += v[1];
+        s[2] += v[2];
+        ss[0] += v[0] * v[0];
+        ss[1] += v[0] * v[1];
+        ss[2] += v[0] * v[2];
+        ss[3] += v[1] * v[1];
+        ss[4] += v[1] * v[2];
+        ss[5] += v[2] * v[2];
     }
     let inv = 1.0 / f64::from(count);
     let m = s.map(|v| f64::from(v) * inv);
@@ -334,14 +443,13 @@ fn estimate_one(points: &[Point], p: &Point, near: &[(f32, u32)]) -> NormalEstim
     let (vals, v) = smallest_eigen(&cov);
     let vals = vals.map(|l| l.max(0.0));
     let total = vals[0] + vals[1] + vals[2];
-    let curvature = if total > 0.0 {
-        (vals[0] / total) as f32
-    } else {
-        0.0
-    };
+    // Coincident or collinear neighbours span no plane.
+    if !(total > 0.0 && vals[1] > MIN_PLANARITY * total) {
+        return none;
+    }
     NormalEstimate {
         normal: v.cast::<f32>(),
-        curvature,
+        curvature: (vals[0] / total) as f32,
         neighbours: count,
     }
 }
@@ -474,6 +582,91 @@ mod tests {
     }
 
     #[test]
+    fn pair_and_box_queries_match_brute_force() {
+        for seed in 0..8u64 {
+            let mut rng = ChaCha8Rng::seed_from_u64(100 + seed);
+            let n = rng.random_range(1..600);
+            let half = rng.random_range(0.02..0.3);
+            let cell = rng.random_range(0.005..0.05);
+            let pts: Vec<Point> = (0..n)
+                .map(|_| Point::from(unit(&mut rng) * rng.random_range(0.0..half)))
+                .collect();
+            let grid = PointGrid::new(&pts, cell).unwrap();
+            let r = rng.random_range(0.0..half);
+            let ctx = format!("seed {seed}: n {n}, half {half}, cell {cell}, r {r}");
+            let mut got = Vec::new();
+            grid.for_each_pair_within(r, |i, j, d2| {
+                assert!(
+                    (d2 - (pts[i] - pts[j]).norm_squared()).abs() < 1e-9,
+                    "{ctx}"
+                );
+                got.push((i.min(j), i.max(j)));
+            });
+            got.sort_unstable();
+            let want: Vec<(usize, usize)> = (0..n)
+                .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+                .filter(|&(i, j)| (pts[i] - pts[j]).norm_squared() <= r * r)
+                .collect();
+            assert_eq!(got, want, "{ctx}");
+            for _ in 0..20 {
+                let c = Point::from(unit(&mut rng) * rng.random_range(0.0..half));
+                let e = Vector3::new(
+                    rng.random_range(0.0..half),
+                    rng.random_range(0.0..half),
+                    rng.random_range(0.0..half),
+                );
+                let (lo, hi) = (c - e, c + e);
+                let inside = |p: &Point| (0..3).all(|a| p[a] >= lo[a] && p[a] <= hi[a]);
+                let mut found = Vec::new();
+                let flow = grid.try_for_each_in_box(&lo, &hi, |i, q| {
+                    assert_eq!(*q, pts[i], "{ctx}");
+                    found.push(i);
+                    ControlFlow::<()>::Continue(())
+                });
+                assert!(flow.is_continue());
+                found.sort_unstable();
+                let want: Vec<usize> = (0..n).filter(|&i| inside(&pts[i])).collect();
+                assert_eq!(found, want, "{ctx}: box {lo:?} {hi:?}");
+                // Breaking stops at the first point found.
+                let mut calls = 0;
+                let flow = grid.try_for_each_in_box(&lo, &hi, |i, _| {
+                    calls += 1;
+                    ControlFlow::Break(i)
+                });
+                assert_eq!(
+                    (flow.break_value().is_some(), calls),
+                    (!want.is_empty(), usize::from(!want.is_empty())),
+                    "{ctx}"
+                );
+            }
+        }
+        let grid = PointGrid::new(&[Point::origin()], 0.01).unwrap();
+        let nan = Point::new(f32::NAN, 0.0, 0.0);
+        let flow = grid.try_for_each_in_box(&nan, &Point::new(1.0, 1.0, 1.0), |_, _| {
+            ControlFlow::Break(())
+        });
+        assert!(flow.is_continue());
+    }
+
+    #[test]
+    fn collinear_neighbourhoods_have_no_normal() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        for case in 0..20 {
+            let dir = unit(&mut rng);
+            let start = Point::from(unit(&mut rng) * rng.random_range(0.0..1.0));
+            let step = rng.random_range(0.001..0.004);
+            let pts: Vec<Point> = (0..40).map(|i| start + dir * (i as f32 * step)).collect();
+            let e = estimate_normals(&pts, &NormalParams::default()).unwrap();
+            let ctx = format!("case {case}: start {start:?}, dir {dir:?}, step {step}");
+            assert!(
+                e.iter()
+                    .all(|n| !n.is_valid() && n.normal == Vector3::zeros() && n.neighbours >= 3),
+                "{ctx}: {e:?}"
+            );
+        }
+    }
+
+    #[test]
     fn sphere_normals_point_outward() {
         for seed in 0..4u64 {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -569,6 +762,9 @@ mod tests {
             }
         );
         assert!(!e[1].is_valid() && e[1].neighbours == 2);
+        // Coincident points have no plane either.
+        let e = estimate_normals(&[Point::origin(); 5], &NormalParams::default()).unwrap();
+        assert!(e.iter().all(|n| !n.is_valid() && n.neighbours == 5));
         assert!(estimate_normals(&pts, &NormalParams { k: 0, radius: 0.01 }).is_err());
         assert!(
             estimate_normals(

@@ -29,6 +29,8 @@ pub struct ViewGeometry<'a> {
     pub object: &'a Cloud,
     /// Virtual points of the region not yet seen.
     pub unexplored: &'a Cloud,
+    /// The current camera pose (world <- camera optical frame).
+    pub camera: Pose,
     /// The camera pose (world <- camera optical frame) one step away in each
     /// direction (indexed by [`Direction::index`]); `None` where the step leaves the
     /// viewsphere's polar limit.

@@ -24,7 +24,10 @@ impl Outputs {
     /// /joint_states and /tf first, so the transform is there when the cloud arrives.
     fn send(&self, view: ViewMessages, log: &Logger) {
         let results = [
-            self.joint_states.publish(view.joint_state).err().map(|e| e.to_string()),
+            self.joint_states
+                .publish(view.joint_state)
+                .err()
+                .map(|e| e.to_string()),
             self.tf.publish(view.tf).err().map(|e| e.to_string()),
             self.cloud.publish(view.cloud).err().map(|e| e.to_string()),
         ];

@@ -114,7 +114,11 @@ impl GraspService {
                 _ => return fail("no fused clouds received yet".into()),
             }
         } else {
-            [&req.object_points, &req.table_points, &req.unexplored_points]
+            [
+                &req.object_points,
+                &req.table_points,
+                &req.unexplored_points,
+            ]
         };
         let mut decoded: [Cloud; 3] = Default::default();
         for ((name, msg), out) in ["object_points", "table_points", "unexplored_points"]
@@ -140,10 +144,7 @@ impl GraspService {
             Err(e) => return fail(format!("grasp synthesis: {e}")),
         };
         let header = Header::new(stamp, self.params.world_frame.clone());
-        let markers = outcome
-            .grasp
-            .as_ref()
-            .map(|g| markers(g, &params, &header));
+        let markers = outcome.grasp.as_ref().map(|g| markers(g, &params, &header));
         Answer {
             response: SynthesizeGraspResponse {
                 success: outcome.success,
@@ -205,7 +206,14 @@ pub fn grasp_msg(g: &Grasp, header: &Header) -> GraspMsg {
     }
 }
 
-fn marker(header: &Header, id: i32, type_: i32, pose: &Pose, scale: [f64; 3], rgba: [f32; 4]) -> Marker {
+fn marker(
+    header: &Header,
+    id: i32,
+    type_: i32,
+    pose: &Pose,
+    scale: [f64; 3],
+    rgba: [f32; 4],
+) -> Marker {
     Marker {
         header: header.clone(),
         ns: "grasp".into(),
@@ -238,7 +246,10 @@ pub fn markers(g: &Grasp, params: &GraspParams, header: &Header) -> MarkerArray 
     let finger_y = 0.5 * (gap + geo.finger.y);
     let finger_z = -0.5 * geo.finger.z;
     let boxes = [
-        (geo.hand, Vector3::new(0.0, 0.0, -geo.finger.z - 0.5 * geo.hand.z)),
+        (
+            geo.hand,
+            Vector3::new(0.0, 0.0, -geo.finger.z - 0.5 * geo.hand.z),
+        ),
         (geo.finger, Vector3::new(0.0, -finger_y, finger_z)),
         (geo.finger, Vector3::new(0.0, finger_y, finger_z)),
         (geo.camera, geo.camera_centre),
@@ -258,11 +269,25 @@ pub fn markers(g: &Grasp, params: &GraspParams, header: &Header) -> MarkerArray 
             );
         let s = size.cast::<f64>();
         let rgba = if i == 3 { [0.2, 0.2, 0.8, 0.8] } else { grey };
-        out.push(marker(header, i as i32, Marker::CUBE, &pose, [s.x, s.y, s.z], rgba));
+        out.push(marker(
+            header,
+            i as i32,
+            Marker::CUBE,
+            &pose,
+            [s.x, s.y, s.z],
+            rgba,
+        ));
     }
     for (i, c) in g.contacts.iter().enumerate() {
         let pose = Isometry3::translation(f64::from(c.x), f64::from(c.y), f64::from(c.z));
-        out.push(marker(header, 4 + i as i32, Marker::SPHERE, &pose, [0.01; 3], [1.0, 0.2, 0.2, 1.0]));
+        out.push(marker(
+            header,
+            4 + i as i32,
+            Marker::SPHERE,
+            &pose,
+            [0.01; 3],
+            [1.0, 0.2, 0.2, 1.0],
+        ));
     }
     let tcp = g.pose.translation.vector;
     let approach = g.approach.cast::<f64>();
@@ -299,32 +324,45 @@ mod tests {
     fn answers_equal_the_in_process_synthesis() {
         let robot = Arc::new(vantage_sim::Robot::default_arm());
         let config = EpisodeConfig::default();
-        let (mut io, _, (vp, joints)) = SimIo::sample("drill", 3, robot, &config).unwrap();
-        let target = ViewTarget {
-            viewpoint: vp,
-            joints,
-            direction: None,
-            step_index: 0,
-        };
-        let obs = io.observe(&target).unwrap();
-        let want = io.synthesize(&obs, 0).unwrap();
         let mut service = GraspService::new(GraspSynthesizerParams::default());
-        let req = SynthesizeGraspRequest {
-            use_latest: false,
-            object_points: world(&obs.object),
-            table_points: world(&obs.table),
-            unexplored_points: world(&obs.unexplored),
-            quality_threshold: 0.0,
-        };
-        let got = service.handle(&req, Time::default());
-        assert_eq!(got.response.success, want.success);
-        let g = want.grasp.as_ref().expect("a scored pair");
-        assert_eq!(got.response.grasp.quality, f64::from(g.quality));
-        assert_eq!(got.response.grasp.pose.pose.position.x, g.pose.translation.x);
-        assert_eq!(
-            got.response.reason,
-            want.reason.map(|r| r.to_string()).unwrap_or_default()
-        );
+        let mut with_grasp = None;
+        for (object, seed) in [("drill", 3), ("square_prism", 2), ("bowl", 5), ("glass", 1)] {
+            let (mut io, _, (vp, joints)) =
+                SimIo::sample(object, seed, robot.clone(), &config).unwrap();
+            let target = ViewTarget {
+                viewpoint: vp,
+                joints,
+                direction: None,
+                step_index: 0,
+            };
+            let obs = io.observe(&target).unwrap();
+            let want = io.synthesize(&obs, 0).unwrap();
+            let req = SynthesizeGraspRequest {
+                use_latest: false,
+                object_points: world(&obs.object),
+                table_points: world(&obs.table),
+                unexplored_points: world(&obs.unexplored),
+                quality_threshold: 0.0,
+            };
+            let got = service.handle(&req, Time::default());
+            let r = &got.response;
+            assert_eq!(r.success, want.success, "{object} {seed}");
+            assert_eq!(
+                r.reason,
+                want.reason
+                    .as_ref()
+                    .map(|r| r.to_string())
+                    .unwrap_or_default()
+            );
+            assert_eq!(got.markers.is_some(), want.grasp.is_some());
+            if let Some(g) = &want.grasp {
+                assert_eq!(r.grasp.quality, f64::from(g.quality), "{object} {seed}");
+                assert_eq!(r.grasp.pose.pose.position.x, g.pose.translation.x);
+                assert_eq!(r.grasp.width, f64::from(g.width));
+                with_grasp.get_or_insert((got, req));
+            }
+        }
+        let (got, req) = with_grasp.expect("one of the scenes has a scored pair");
         let markers = got.markers.unwrap().markers;
         assert_eq!(markers[0].action, Marker::DELETEALL);
         let types: Vec<i32> = markers[1..].iter().map(|m| m.type_).collect();
@@ -345,15 +383,20 @@ mod tests {
         };
         let got = service.handle(&strict, Time::default());
         assert!(!got.response.success);
-        assert!(got.response.reason.contains("179.9"), "{}", got.response.reason);
+        assert!(
+            got.response.reason.contains("179.9"),
+            "{}",
+            got.response.reason
+        );
     }
 
     #[test]
     fn bad_requests_fail_with_a_reason() {
         let service = GraspService::new(GraspSynthesizerParams::default());
-        let cloud = world(&Cloud::from_points_lossy(
-            (0..50).map(|i| vantage_core::Point::new(i as f32 * 0.001, 0.0, 0.05)),
-        ));
+        let cloud =
+            world(&Cloud::from_points_lossy((0..50).map(|i| {
+                vantage_core::Point::new(i as f32 * 0.001, 0.0, 0.05)
+            })));
         let ask = |object: PointCloud2, table: PointCloud2| {
             service
                 .handle(
@@ -367,19 +410,34 @@ mod tests {
                 .response
         };
         let r = ask(PointCloud2::default(), PointCloud2::default());
-        assert_eq!((r.success, r.reason.as_str()), (false, "object cloud is empty"));
+        assert_eq!(
+            (r.success, r.reason.as_str()),
+            (false, "object cloud is empty")
+        );
         let mut short = cloud.clone();
         short.data.truncate(17);
         let r = ask(cloud.clone(), short);
-        assert!(!r.success && r.reason.starts_with("table_points: malformed cloud"), "{}", r.reason);
+        assert!(
+            !r.success && r.reason.starts_with("table_points: malformed cloud"),
+            "{}",
+            r.reason
+        );
         let mut camera = cloud.clone();
         camera.header.frame_id = "camera_depth_optical_frame".into();
         let r = ask(camera, PointCloud2::default());
-        assert!(!r.success && r.reason.starts_with("object_points: frame"), "{}", r.reason);
+        assert!(
+            !r.success && r.reason.starts_with("object_points: frame"),
+            "{}",
+            r.reason
+        );
         let mut step = cloud.clone();
         step.point_step = 4;
         let r = ask(step, PointCloud2::default());
-        assert!(!r.success && r.reason.contains("object_points"), "{}", r.reason);
+        assert!(
+            !r.success && r.reason.contains("object_points"),
+            "{}",
+            r.reason
+        );
         // A line of points has no graspable pair: a reason, not an error.
         let r = ask(cloud, PointCloud2::default());
         assert!(!r.success && !r.reason.is_empty());

@@ -31,10 +31,12 @@ async fn run() -> anyhow::Result<()> {
         .validate()
         .map_err(|e| anyhow::anyhow!("grasp_synthesizer parameter grasp: {e}"))?;
     let mut service = GraspService::new(params);
-    let object = node.subscription::<PointCloud2>("/stitcher/object_points", qos::reliable_keep_last(1))?;
-    let table = node.subscription::<PointCloud2>("/stitcher/table_points", qos::reliable_keep_last(1))?;
-    let unexplored =
-        node.subscription::<PointCloud2>("/stitcher/unexplored_points", qos::reliable_keep_last(1))?;
+    let object =
+        node.subscription::<PointCloud2>("/stitcher/object_points", qos::reliable_keep_last(1))?;
+    let table =
+        node.subscription::<PointCloud2>("/stitcher/table_points", qos::reliable_keep_last(1))?;
+    let unexplored = node
+        .subscription::<PointCloud2>("/stitcher/unexplored_points", qos::reliable_keep_last(1))?;
     let markers = node.publisher::<MarkerArray>("/grasp_markers", qos::default())?;
     let server = node.server::<SynthesizeGrasp>("/synthesize_grasp")?;
     log.info("grasp_synthesizer up");

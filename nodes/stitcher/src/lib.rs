@@ -168,8 +168,8 @@ impl StitcherNode {
                 params.tf_wait_s
             )));
         }
-        let stitcher =
-            Stitcher::new(params.stitch.clone()).map_err(|e| StitcherError::Config(e.to_string()))?;
+        let stitcher = Stitcher::new(params.stitch.clone())
+            .map_err(|e| StitcherError::Config(e.to_string()))?;
         Ok(Self {
             params,
             tf: TfBuffer::new(),
@@ -221,8 +221,8 @@ impl StitcherNode {
         let options = DecodeOptions {
             max_points: self.params.max_points,
         };
-        let decoded =
-            decode_xyz(msg, &options).map_err(|source| StitcherError::Malformed { stamp, source })?;
+        let decoded = decode_xyz(msg, &options)
+            .map_err(|source| StitcherError::Malformed { stamp, source })?;
         if decoded.cloud.is_empty() {
             return Err(StitcherError::NoPoints {
                 stamp,
@@ -274,7 +274,11 @@ impl StitcherNode {
         out
     }
 
-    fn fuse(&mut self, p: &Pending, pose: &vantage_core::Pose) -> Result<FusedClouds, StitcherError> {
+    fn fuse(
+        &mut self,
+        p: &Pending,
+        pose: &vantage_core::Pose,
+    ) -> Result<FusedClouds, StitcherError> {
         let stamp = Stamp(p.stamp);
         let obs = self
             .stitcher
@@ -375,7 +379,10 @@ mod tests {
         short.data.truncate(100);
         assert!(matches!(
             node.on_cloud(&short, now),
-            Err(StitcherError::Malformed { source: CloudError::DataLength { .. }, .. })
+            Err(StitcherError::Malformed {
+                source: CloudError::DataLength { .. },
+                ..
+            })
         ));
         let mut step = good.clone();
         step.point_step = 8;
@@ -389,7 +396,10 @@ mod tests {
         }
         assert!(matches!(
             node.on_cloud(&nan, now),
-            Err(StitcherError::NoPoints { dropped: 307200, .. })
+            Err(StitcherError::NoPoints {
+                dropped: 307200,
+                ..
+            })
         ));
         let mut empty = good.clone();
         (empty.width, empty.height, empty.row_step) = (0, 0, 0);

@@ -22,7 +22,11 @@ impl Outputs {
     fn send(&self, node: &mut StitcherNode, log: &Logger) {
         for result in node.process(Instant::now()) {
             match result {
-                Ok(FusedClouds { object, table, unexplored }) => {
+                Ok(FusedClouds {
+                    object,
+                    table,
+                    unexplored,
+                }) => {
                     log.debug(&format!(
                         "fused view {}: {} object, {} table, {} unexplored points",
                         node.views(),

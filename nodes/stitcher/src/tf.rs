@@ -272,7 +272,10 @@ mod tests {
     fn lookup_through_the_urdf_tree_matches_forward_kinematics() {
         let robot = Robot::default_arm();
         let mut tf = TfBuffer::new();
-        assert!(tf.insert(&tf_of(&robot, &robot.home(), Time::default(), true), true).is_empty());
+        assert!(
+            tf.insert(&tf_of(&robot, &robot.home(), Time::default(), true), true)
+                .is_empty()
+        );
         let mut rng = ChaCha8Rng::seed_from_u64(17);
         let mut worst = 0.0f64;
         for i in 0..50 {
@@ -281,7 +284,10 @@ mod tests {
                 .iter()
                 .map(|l| rng.random_range(l.lower.max(-3.0)..l.upper.min(3.0)))
                 .collect();
-            let stamp = Time { sec: 10 + i, nanosec: 0 };
+            let stamp = Time {
+                sec: 10 + i,
+                nanosec: 0,
+            };
             tf.insert(&tf_of(&robot, &joints, stamp, false), false);
             let got = tf
                 .lookup("world", "camera_depth_optical_frame", stamp)
@@ -314,7 +320,10 @@ mod tests {
         assert_eq!(at(&tf, 3).unwrap().translation.x, 3.0);
         assert_eq!(at(&tf, 4).unwrap().translation.x, 3.0);
         assert_eq!(at(&tf, 5).unwrap().translation.x, 5.0);
-        assert!(matches!(at(&tf, 6), Err(TfError::NotAtStamp { sec: 6, .. })));
+        assert!(matches!(
+            at(&tf, 6),
+            Err(TfError::NotAtStamp { sec: 6, .. })
+        ));
         assert!(matches!(at(&tf, 2), Err(TfError::NotAtStamp { .. })));
         for s in 0..(HISTORY as i32 + 10) {
             tf.insert(&stamped(100 + s, 1.0), false);

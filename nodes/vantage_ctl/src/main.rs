@@ -83,11 +83,20 @@ async fn run() -> anyhow::Result<ExitCode> {
             echo(&msg);
             Ok(ExitCode::SUCCESS)
         }
-        Command::StartEpisode { object, seed, policy, timeout } => {
+        Command::StartEpisode {
+            object,
+            seed,
+            policy,
+            timeout,
+        } => {
             let deadline = Instant::now() + secs(timeout);
             let client = node.client::<StartEpisode>("/viewpoint_policy/start_episode")?;
             let asked = Time::now();
-            let req = StartEpisodeRequest { object: object.clone(), seed, policy };
+            let req = StartEpisodeRequest {
+                object: object.clone(),
+                seed,
+                policy,
+            };
             let reply = node.call(&client, req, secs(timeout)).await?;
             if !reply.accepted {
                 eprintln!("episode not started: {}", reply.reason);
@@ -97,10 +106,18 @@ async fn run() -> anyhow::Result<ExitCode> {
                 let left = deadline.saturating_duration_since(Instant::now());
                 let (msg, _) = tokio::time::timeout(left, results.async_take())
                     .await
-                    .map_err(|_| anyhow::anyhow!("no /grasp_result for {object} seed {seed} within {timeout} s"))??;
+                    .map_err(|_| {
+                        anyhow::anyhow!(
+                            "no /grasp_result for {object} seed {seed} within {timeout} s"
+                        )
+                    })??;
                 if msg.object == object && msg.seed == seed && msg.header.stamp > asked {
                     echo(&msg);
-                    return Ok(if msg.success { ExitCode::SUCCESS } else { ExitCode::from(1) });
+                    return Ok(if msg.success {
+                        ExitCode::SUCCESS
+                    } else {
+                        ExitCode::from(1)
+                    });
                 }
             }
         }

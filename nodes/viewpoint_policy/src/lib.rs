@@ -176,7 +176,8 @@ fn decode(m: &PointCloud2, what: &str) -> Result<Cloud, String> {
 fn grasp_of(m: &GraspMsg) -> Grasp {
     let p = &m.pose.pose;
     let f = |v: f64| v as f32;
-    let vec = |v: &vantage_msgs::geometry_msgs::Vector3| nalgebra::Vector3::new(f(v.x), f(v.y), f(v.z));
+    let vec =
+        |v: &vantage_msgs::geometry_msgs::Vector3| nalgebra::Vector3::new(f(v.x), f(v.y), f(v.z));
     let pt = |v: &Point| vantage_core::Point::new(f(v.x), f(v.y), f(v.z));
     Grasp {
         pose: nalgebra::Isometry3::from_parts(
@@ -234,7 +235,11 @@ impl<L: Link> EpisodeIo for DdsIo<L> {
         Ok(obs)
     }
 
-    fn synthesize(&mut self, _obs: &Observation, step_index: u32) -> Result<GraspOutcome, EpisodeError> {
+    fn synthesize(
+        &mut self,
+        _obs: &Observation,
+        step_index: u32,
+    ) -> Result<GraspOutcome, EpisodeError> {
         let fail = |message: String| EpisodeError::Synthesize {
             step_index,
             message,

@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use tokio::sync::watch;
+use vantage_msgs::RosService;
 use vantage_msgs::builtin_interfaces::Time;
 use vantage_msgs::sensor_msgs::PointCloud2;
 use vantage_msgs::std_srvs::{Trigger, TriggerRequest};
@@ -15,7 +16,6 @@ use vantage_msgs::vantage_msgs::{
     GraspResult, ResetScene, ResetSceneRequest, StartEpisode, StartEpisodeResponse,
     SynthesizeGrasp, SynthesizeGraspRequest, SynthesizeGraspResponse, ViewsphereStep,
 };
-use vantage_msgs::RosService;
 use vantage_ros::ros2_client::{Client, Publisher};
 use vantage_ros::{NodeHandle, RosArgs, qos, shutdown_signal};
 use viewpoint_policy::{EpisodeSpec, Link, PolicyParams, failure, run_episode};
@@ -46,7 +46,10 @@ impl Link for BlockingLink {
     }
 
     fn send_step(&mut self, msg: ViewsphereStep) -> Result<(), String> {
-        self.ros.step.publish(msg).map_err(|e| format!("publish /viewsphere/step: {e}"))
+        self.ros
+            .step
+            .publish(msg)
+            .map_err(|e| format!("publish /viewsphere/step: {e}"))
     }
 
     fn wait_views(&mut self, after: Time, timeout: Duration) -> Result<[PointCloud2; 3], String> {
@@ -132,11 +135,15 @@ async fn run() -> anyhow::Result<()> {
     let mut node = Node::new("viewpoint_policy", &args)?;
     let log = node.logger();
     let params = node.params();
-    let robot = Arc::new(params.robot().map_err(|e| anyhow::anyhow!("viewpoint_policy parameter {e}"))?);
+    let robot = Arc::new(
+        params
+            .robot()
+            .map_err(|e| anyhow::anyhow!("viewpoint_policy parameter {e}"))?,
+    );
     // A bad default policy is a start-up error, not a surprise at the first episode.
-    params
-        .build_policy("", 0)
-        .map_err(|e| anyhow::anyhow!("viewpoint_policy parameter policy {:?}: {e}", params.policy))?;
+    params.build_policy("", 0).map_err(|e| {
+        anyhow::anyhow!("viewpoint_policy parameter policy {:?}: {e}", params.policy)
+    })?;
     let views = [
         subscribe(&mut node, "/stitcher/object_points")?,
         subscribe(&mut node, "/stitcher/table_points")?,
@@ -174,7 +181,10 @@ async fn run() -> anyhow::Result<()> {
             }
         };
         let params = ros.node.params();
-        let refuse = |reason: String| StartEpisodeResponse { accepted: false, reason };
+        let refuse = |reason: String| StartEpisodeResponse {
+            accepted: false,
+            reason,
+        };
         let policy = match params.build_policy(&req.policy, req.seed) {
             Ok(p) => p,
             Err(e) => {
@@ -194,10 +204,16 @@ async fn run() -> anyhow::Result<()> {
             seed: req.seed,
             policy: policy.name().to_string(),
         };
-        let (ros, server, busy, log, robot) =
-            (Arc::clone(&ros), Arc::clone(&server), Arc::clone(&busy), log.clone(), Arc::clone(&robot));
+        let (ros, server, busy, log, robot) = (
+            Arc::clone(&ros),
+            Arc::clone(&server),
+            Arc::clone(&busy),
+            log.clone(),
+            Arc::clone(&robot),
+        );
         tokio::spawn(async move {
-            let timeout = Duration::try_from_secs_f64(params.service_timeout_s).unwrap_or(Duration::from_secs(10));
+            let timeout = Duration::try_from_secs_f64(params.service_timeout_s)
+                .unwrap_or(Duration::from_secs(10));
             let reset_time = Time::now();
             // The stitcher first: the camera publishes the start view as it resets.
             let reset = async {
@@ -211,7 +227,14 @@ async fn run() -> anyhow::Result<()> {
                 }
                 let reply = ros
                     .node
-                    .call(&ros.reset_scene, ResetSceneRequest { object: req.object.clone(), seed: req.seed }, timeout)
+                    .call(
+                        &ros.reset_scene,
+                        ResetSceneRequest {
+                            object: req.object.clone(),
+                            seed: req.seed,
+                        },
+                        timeout,
+                    )
                     .await
                     .map_err(|e| format!("/camera_sim/reset_scene: {e}"))?;
                 if !reply.success {
@@ -228,25 +251,45 @@ async fn run() -> anyhow::Result<()> {
                     return;
                 }
             };
-            let accepted = StartEpisodeResponse { accepted: true, reason: String::new() };
+            let accepted = StartEpisodeResponse {
+                accepted: true,
+                reason: String::new(),
+            };
             if let Err(e) = server.async_send_response(id, accepted).await {
                 log.error(&format!("start_episode reply: {e}"));
             }
-            log.info(&format!("episode: {} seed {} policy {}", spec.object, spec.seed, spec.policy));
-            let link = BlockingLink { ros: Arc::clone(&ros), rt: tokio::runtime::Handle::current() };
+            log.info(&format!(
+                "episode: {} seed {} policy {}",
+                spec.object, spec.seed, spec.policy
+            ));
+            let link = BlockingLink {
+                ros: Arc::clone(&ros),
+                rt: tokio::runtime::Handle::current(),
+            };
             let (p, s) = (params.clone(), spec.clone());
             let mut policy = policy;
             let result = tokio::task::spawn_blocking(move || {
                 run_episode(link, &p, &robot, policy.as_mut(), &s, &reply, reset_time)
             })
             .await
-            .unwrap_or_else(|e| failure(&spec, format!("episode task failed: {e}"), Time::now(), &params.world_frame));
+            .unwrap_or_else(|e| {
+                failure(
+                    &spec,
+                    format!("episode task failed: {e}"),
+                    Time::now(),
+                    &params.world_frame,
+                )
+            });
             log.info(&format!(
                 "episode done: success {} after {} steps, directions {:?}{}",
                 result.success,
                 result.steps,
                 result.directions,
-                if result.reason.is_empty() { String::new() } else { format!(" ({})", result.reason) }
+                if result.reason.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", result.reason)
+                }
             ));
             if let Err(e) = ros.result.publish(result) {
                 log.error(&format!("publish /grasp_result: {e}"));

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Starts the four Vantage nodes (params/vantage.yaml, logs in out/logs/) and keeps them
+# running until Ctrl-C; then stops them all. Honours ROS_DOMAIN_ID.
+#
+#   launch_scripts/start_nodes.sh
+#   # elsewhere: target/release/vantage_ctl start-episode --object drill --seed 3
+set -euo pipefail
+. "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+
+build_if_stale
+trap 'stop_nodes' EXIT
+trap 'echo "stopping" >&2; exit 0' INT TERM
+start_nodes
+wait_nodes_up 30
+echo "nodes up (ROS_DOMAIN_ID=$ROS_DOMAIN_ID, logs in $LOGS); Ctrl-C to stop" >&2
+# Exit when any node dies (the EXIT trap stops the others).
+wait -n "${PIDS[@]}"
+echo "a node exited; see $LOGS/" >&2
+exit 1

@@ -1,0 +1,95 @@
+# Vantage node parameters: the defaults of every node (ROS 2 params-file format).
+#   target/release/<node> --ros-args --params-file params/vantage.yaml [-p key:=value]
+# Every key is checked: an unknown key or a value of the wrong type stops the node with
+# an error naming this file and the key. Keys left out keep their defaults. Lengths in
+# metres, angles in degrees unless a key says radians. tests/tests/params_file.rs checks
+# that this file equals the built-in defaults.
+
+camera_sim:
+  ros__parameters:
+    object: drill            # object of the start-up scene (built-in name or mesh path)
+    seed: 3                  # seed of the start-up scene (pose, start view, noise)
+    urdf: ""                 # arm URDF file; "" = the built-in urdf/vantage_arm.urdf
+    world_frame: world       # root frame; /viewsphere/step must be in it
+    publish_rate_hz: 0.0     # 0: a cloud only after a reset or step; >0: also re-publish at this rate
+    scene:
+      radius: 0.4                 # viewsphere radius
+      max_polar_deg: 85.0         # largest polar angle from the vertical
+      standing_probability: 0.5   # chance that the sampled object pose is standing
+      xy_range: 0.05              # half-size of the table square the object is put in
+    camera:
+      intrinsics:
+        width: 640           # image width, pixels
+        height: 480          # image height, pixels
+        fx: 462.0            # focal lengths, pixels
+        fy: 462.0
+        cx: 319.5            # principal point, pixels
+        cy: 239.5
+      min_range: 0.1         # nearest measurable depth (and near clip plane)
+      max_range: 3.0         # farthest measurable depth
+      noise_std: 0.0         # std dev of additive Gaussian depth noise (0 = off)
+    grasp:
+      opening: 0.08          # gripper opening the object pose sampler respects
+
+stitcher:
+  ros__parameters:
+    world_frame: world                        # frame of the fused clouds
+    camera_frame: camera_depth_optical_frame  # the only frame accepted on /camera/depth/points
+    max_points: 4000000                       # larger clouds are rejected before decoding
+    tf_wait_s: 0.5                            # how long a cloud waits for its transform
+    stitch:
+      voxel: 0.0075          # voxel edge of the fused cloud
+      table:
+        ransac:
+          iterations: 1000   # candidate planes drawn
+          distance: 0.005    # inlier distance
+          seed: 0            # RANSAC sample seed
+          score_sample: 20000  # candidates scored on this many points (0 = all)
+          # probability: early-stop confidence; unset = always run all iterations
+        max_tilt: 0.2617994  # largest table normal tilt from +z, radians (15 deg)
+        margin: 0.006        # object points lie more than this above the table
+        # roi: horizontal disc object points must lie in; unset = no limit
+      unexplored:
+        spacing: 0.01        # grid spacing of the virtual unexplored points
+        scale: 1.5           # region = first-view object box scaled by this
+        margin: 0.01         # carve when the surface lies this far beyond a point
+        min_height: 0.005    # lowest virtual point above the table top
+        bin: 0.004           # angular z-buffer bin of a view, radians
+
+grasp_synthesizer:
+  ros__parameters:
+    world_frame: world       # frame every request cloud must be in
+    max_points: 4000000      # larger clouds are rejected before decoding
+    grasp:
+      voxel: 0.0075          # downsampling voxel of the object cloud
+      normal_k: 10           # neighbours of a normal's PCA
+      normal_radius: 0.015   # neighbour search radius
+      max_curvature: 0.05    # largest surface variation of a contact
+      min_patch_neighbours: 5  # points a contact patch needs within normal_radius
+      quality_threshold: 150.0 # a pair is a grasp from this quality on (0..180 deg)
+      opening: 0.08          # maximum gripper opening
+      finger_clearance: 0.005  # gap kept between each pad and its contact
+      min_width: 0.005       # narrower pairs are not considered
+      approach_samples: 16   # approach directions tried per pair
+      max_candidates: 2000   # best pairs checked for collision
+      gripper:               # collision boxes (x, y, z) in the TCP frame
+        finger: [0.021, 0.026, 0.054]   # one finger box
+        hand: [0.063, 0.205, 0.092]     # palm box behind the fingers
+        camera: [0.025, 0.09, 0.025]    # wrist camera body
+        camera_centre: [0.044, 0.0, -0.1335]  # centre of the camera body
+
+viewpoint_policy:
+  ros__parameters:
+    policy: heuristic        # default policy: heuristic, random, learned or a model path
+    model: policies/default_model.json  # the model file "learned" loads
+    urdf: ""                 # arm URDF for the workspace checks; "" = built-in
+    world_frame: world       # frame of /viewsphere/step and /grasp_result
+    observe_timeout_s: 10.0  # wait for a view's fused clouds
+    synthesize_timeout_s: 30.0  # wait for /synthesize_grasp
+    service_timeout_s: 10.0  # wait for the reset services (incl. discovery)
+    episode:
+      max_steps: 5           # step limit (the paper's 5)
+      step_deg: 20.0         # step on the viewsphere
+    scene:
+      radius: 0.4            # viewsphere radius (must match camera_sim)
+      max_polar_deg: 85.0    # largest polar angle (must match camera_sim)

@@ -1,0 +1,68 @@
+//! The four node processes on a private domain: episodes started through
+//! `/viewpoint_policy/start_episode` end with the `/grasp_result` of the in-process
+//! runner for the same object, seed and policy.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use vantage_episode::{EpisodeConfig, run_sim_episode};
+use vantage_integration_tests::{Nodes, context};
+use vantage_msgs::vantage_msgs::{GraspResult, StartEpisode, StartEpisodeRequest};
+use vantage_ros::{NoParams, NodeHandle, RosArgs, qos};
+
+const DOMAIN: u16 = 31;
+const NODES: [&str; 4] = ["camera_sim", "stitcher", "grasp_synthesizer", "viewpoint_policy"];
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn dds_episodes_equal_in_process_episodes() {
+    let mut nodes = Nodes::new("episode_over_dds", DOMAIN).unwrap();
+    for n in NODES {
+        nodes.spawn(n, &[]).unwrap();
+    }
+    nodes.wait_for_logs(" up", Duration::from_secs(30)).unwrap();
+    let ctx = context(DOMAIN).unwrap();
+    let mut node = NodeHandle::<NoParams>::with_context(&ctx, "episode_test", &RosArgs::default()).unwrap();
+    let results = node
+        .subscription::<GraspResult>("/grasp_result", qos::transient_local())
+        .unwrap();
+    let client = node.client::<StartEpisode>("/viewpoint_policy/start_episode").unwrap();
+    let robot = Arc::new(vantage_sim::Robot::default_arm());
+    let config = EpisodeConfig::default();
+    let mut multi_step = false;
+    for (object, seed, policy) in [("drill", 3u64, "heuristic"), ("bowl", 5, "heuristic"), ("square_prism", 2, "random")] {
+        let mut p = vantage_policy::policy_from_spec(policy, seed).unwrap();
+        let want = run_sim_episode(object, seed, p.as_mut(), robot.clone(), &config).unwrap();
+        let asked = vantage_msgs::builtin_interfaces::Time::now();
+        let req = StartEpisodeRequest { object: object.into(), seed, policy: policy.into() };
+        let reply = node.call(&client, req, Duration::from_secs(60)).await.unwrap();
+        assert!(reply.accepted, "{object} {seed}: {}", reply.reason);
+        let got = loop {
+            let (m, _) = tokio::time::timeout(Duration::from_secs(120), results.async_take())
+                .await
+                .expect("a /grasp_result in time")
+                .unwrap();
+            if m.header.stamp > asked && m.object == object && m.seed == seed {
+                break m;
+            }
+        };
+        let ctx = format!("{object} seed {seed} {policy}: dds {got:?}\nin-process {want:?}");
+        assert_eq!(got.success, want.success, "{ctx}");
+        assert_eq!(got.steps, want.steps, "{ctx}");
+        assert_eq!(got.policy, want.policy, "{ctx}");
+        let dirs: Vec<u8> = want.directions().iter().map(|d| d.index() as u8).collect();
+        assert_eq!(got.directions, dirs, "{ctx}");
+        let q = want.qualities();
+        assert_eq!(got.qualities.len(), q.len(), "{ctx}");
+        for (a, b) in got.qualities.iter().zip(&q) {
+            assert!((a - f64::from(*b)).abs() < 1e-3, "{ctx}");
+        }
+        if let Some(g) = &want.grasp {
+            let p = &got.grasp.pose.pose.position;
+            let d = (p.x - g.pose.translation.x).abs() + (p.y - g.pose.translation.y).abs() + (p.z - g.pose.translation.z).abs();
+            assert!(d < 1e-4, "{ctx}");
+        }
+        multi_step |= want.steps >= 2;
+    }
+    assert!(multi_step, "no episode took >= 2 steps; pick other seeds");
+    assert!(nodes.all_running());
+}
