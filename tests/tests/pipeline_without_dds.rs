@@ -25,6 +25,10 @@ struct Direct {
 }
 
 impl Direct {
+    fn stamp(&self) -> Time {
+        Time { sec: self.clock, nanosec: 0 }
+    }
+
     fn tick(&mut self) -> Time {
         self.clock += 1;
         Time { sec: self.clock, nanosec: 0 }
@@ -44,7 +48,7 @@ impl Direct {
 
 impl Link for &mut Direct {
     fn now(&self) -> Time {
-        Time { sec: self.clock, nanosec: 0 }
+        self.stamp()
     }
 
     fn send_step(&mut self, msg: ViewsphereStep) -> Result<(), String> {
@@ -61,7 +65,7 @@ impl Link for &mut Direct {
     }
 
     fn synthesize(&mut self, req: SynthesizeGraspRequest, _t: Duration) -> Result<SynthesizeGraspResponse, String> {
-        Ok(self.grasp.handle(&req, self.now()).response)
+        Ok(self.grasp.handle(&req, self.stamp()).response)
     }
 }
 
@@ -87,7 +91,7 @@ fn node_logic_episodes_equal_in_process_episodes() {
         };
         let (_, statics) = direct.camera.static_messages(Time::default()).unwrap();
         direct.stitcher.on_tf(&statics, true);
-        let reset_time = direct.now();
+        let reset_time = direct.stamp();
         let stamp = direct.tick();
         let (reply, view) = direct
             .camera

@@ -8,9 +8,9 @@ use serde::{Deserialize, Serialize};
 use vantage_core::Direction;
 use vantage_msgs::vantage_msgs::{GraspResult, ViewsphereStep};
 
+use crate::BagError;
 use crate::cdr::decode;
 use crate::reader::BagContents;
-use crate::BagError;
 
 /// The topics the analysis reads.
 pub mod topics {
@@ -139,10 +139,7 @@ fn summarize(
             azimuth: s.azimuth,
             polar: s.polar,
             t: secs(t.saturating_sub(t0)),
-            latency: views
-                .iter()
-                .find(|&&v| v >= *t)
-                .map(|v| secs(v - t)),
+            latency: views.iter().find(|&&v| v >= *t).map(|v| secs(v - t)),
         })
         .collect();
     let recorded: Vec<Option<Direction>> = step_msgs.iter().map(|s| s.direction).collect();
@@ -195,7 +192,11 @@ pub fn report(episodes: &[EpisodeSummary]) -> String {
             "  grasp quality {:.1} deg, width {:.3} m; recorded steps {} the result",
             e.grasp_quality,
             e.grasp_width,
-            if e.steps_match_result { "match" } else { "DO NOT match" }
+            if e.steps_match_result {
+                "match"
+            } else {
+                "DO NOT match"
+            }
         );
         let _ = writeln!(
             s,
@@ -210,7 +211,10 @@ pub fn report(episodes: &[EpisodeSummary]) -> String {
                 s,
                 "  {:>4} {:>5} {:>8} {:>8} {:>8} {:>9} {:>8.1}",
                 v,
-                cell(step.and_then(|st| st.direction).map(|d| d.name().to_string())),
+                cell(
+                    step.and_then(|st| st.direction)
+                        .map(|d| d.name().to_string())
+                ),
                 cell(step.map(|st| format!("{:.1}", st.azimuth.to_degrees()))),
                 cell(step.map(|st| format!("{:.1}", st.polar.to_degrees()))),
                 cell(step.map(|st| format!("{:.2}", st.t))),

@@ -19,33 +19,102 @@ use crate::BagError;
 
 /// `(pkg/Type, .msg text)` of every definition this crate knows.
 const DEFINITIONS: &[(&str, &str)] = &[
-    ("builtin_interfaces/Time", include_str!("../msg/builtin_interfaces/Time.msg")),
-    ("builtin_interfaces/Duration", include_str!("../msg/builtin_interfaces/Duration.msg")),
-    ("std_msgs/Header", include_str!("../msg/std_msgs/Header.msg")),
-    ("std_msgs/String", include_str!("../msg/std_msgs/String.msg")),
-    ("std_msgs/ColorRGBA", include_str!("../msg/std_msgs/ColorRGBA.msg")),
-    ("geometry_msgs/Point", include_str!("../msg/geometry_msgs/Point.msg")),
-    ("geometry_msgs/Pose", include_str!("../msg/geometry_msgs/Pose.msg")),
-    ("geometry_msgs/PoseStamped", include_str!("../msg/geometry_msgs/PoseStamped.msg")),
-    ("geometry_msgs/Quaternion", include_str!("../msg/geometry_msgs/Quaternion.msg")),
-    ("geometry_msgs/Transform", include_str!("../msg/geometry_msgs/Transform.msg")),
+    (
+        "builtin_interfaces/Time",
+        include_str!("../msg/builtin_interfaces/Time.msg"),
+    ),
+    (
+        "builtin_interfaces/Duration",
+        include_str!("../msg/builtin_interfaces/Duration.msg"),
+    ),
+    (
+        "std_msgs/Header",
+        include_str!("../msg/std_msgs/Header.msg"),
+    ),
+    (
+        "std_msgs/String",
+        include_str!("../msg/std_msgs/String.msg"),
+    ),
+    (
+        "std_msgs/ColorRGBA",
+        include_str!("../msg/std_msgs/ColorRGBA.msg"),
+    ),
+    (
+        "geometry_msgs/Point",
+        include_str!("../msg/geometry_msgs/Point.msg"),
+    ),
+    (
+        "geometry_msgs/Pose",
+        include_str!("../msg/geometry_msgs/Pose.msg"),
+    ),
+    (
+        "geometry_msgs/PoseStamped",
+        include_str!("../msg/geometry_msgs/PoseStamped.msg"),
+    ),
+    (
+        "geometry_msgs/Quaternion",
+        include_str!("../msg/geometry_msgs/Quaternion.msg"),
+    ),
+    (
+        "geometry_msgs/Transform",
+        include_str!("../msg/geometry_msgs/Transform.msg"),
+    ),
     (
         "geometry_msgs/TransformStamped",
         include_str!("../msg/geometry_msgs/TransformStamped.msg"),
     ),
-    ("geometry_msgs/Vector3", include_str!("../msg/geometry_msgs/Vector3.msg")),
-    ("sensor_msgs/PointCloud2", include_str!("../msg/sensor_msgs/PointCloud2.msg")),
-    ("sensor_msgs/PointField", include_str!("../msg/sensor_msgs/PointField.msg")),
-    ("sensor_msgs/JointState", include_str!("../msg/sensor_msgs/JointState.msg")),
-    ("sensor_msgs/CompressedImage", include_str!("../msg/sensor_msgs/CompressedImage.msg")),
-    ("tf2_msgs/TFMessage", include_str!("../msg/tf2_msgs/TFMessage.msg")),
-    ("visualization_msgs/Marker", include_str!("../msg/visualization_msgs/Marker.msg")),
-    ("visualization_msgs/MarkerArray", include_str!("../msg/visualization_msgs/MarkerArray.msg")),
-    ("visualization_msgs/MeshFile", include_str!("../msg/visualization_msgs/MeshFile.msg")),
-    ("visualization_msgs/UVCoordinate", include_str!("../msg/visualization_msgs/UVCoordinate.msg")),
-    ("rcl_interfaces/Log", include_str!("../msg/rcl_interfaces/Log.msg")),
-    ("vantage_msgs/Grasp", include_str!("../../../msg_defs/vantage_msgs/msg/Grasp.msg")),
-    ("vantage_msgs/GraspResult", include_str!("../../../msg_defs/vantage_msgs/msg/GraspResult.msg")),
+    (
+        "geometry_msgs/Vector3",
+        include_str!("../msg/geometry_msgs/Vector3.msg"),
+    ),
+    (
+        "sensor_msgs/PointCloud2",
+        include_str!("../msg/sensor_msgs/PointCloud2.msg"),
+    ),
+    (
+        "sensor_msgs/PointField",
+        include_str!("../msg/sensor_msgs/PointField.msg"),
+    ),
+    (
+        "sensor_msgs/JointState",
+        include_str!("../msg/sensor_msgs/JointState.msg"),
+    ),
+    (
+        "sensor_msgs/CompressedImage",
+        include_str!("../msg/sensor_msgs/CompressedImage.msg"),
+    ),
+    (
+        "tf2_msgs/TFMessage",
+        include_str!("../msg/tf2_msgs/TFMessage.msg"),
+    ),
+    (
+        "visualization_msgs/Marker",
+        include_str!("../msg/visualization_msgs/Marker.msg"),
+    ),
+    (
+        "visualization_msgs/MarkerArray",
+        include_str!("../msg/visualization_msgs/MarkerArray.msg"),
+    ),
+    (
+        "visualization_msgs/MeshFile",
+        include_str!("../msg/visualization_msgs/MeshFile.msg"),
+    ),
+    (
+        "visualization_msgs/UVCoordinate",
+        include_str!("../msg/visualization_msgs/UVCoordinate.msg"),
+    ),
+    (
+        "rcl_interfaces/Log",
+        include_str!("../msg/rcl_interfaces/Log.msg"),
+    ),
+    (
+        "vantage_msgs/Grasp",
+        include_str!("../../../msg_defs/vantage_msgs/msg/Grasp.msg"),
+    ),
+    (
+        "vantage_msgs/GraspResult",
+        include_str!("../../../msg_defs/vantage_msgs/msg/GraspResult.msg"),
+    ),
     (
         "vantage_msgs/ViewsphereStep",
         include_str!("../../../msg_defs/vantage_msgs/msg/ViewsphereStep.msg"),
@@ -55,15 +124,42 @@ const DEFINITIONS: &[(&str, &str)] = &[
 /// RIHS01 type description hashes of the topic types the recorder knows (rosidl's
 /// `share/<pkg>/msg/<Type>.json`, Jazzy).
 const TYPE_HASHES: &[(&str, &str)] = &[
-    ("std_msgs/msg/String", "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18"),
-    ("sensor_msgs/msg/PointCloud2", "RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5"),
-    ("sensor_msgs/msg/JointState", "RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e"),
-    ("tf2_msgs/msg/TFMessage", "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087"),
-    ("visualization_msgs/msg/MarkerArray", "RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf"),
-    ("rcl_interfaces/msg/Log", "RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac"),
-    ("vantage_msgs/msg/GraspResult", "RIHS01_2777a66d9188afb17f151df073d546a31d42d30216e7a34f5c2fce066e81526d"),
-    ("vantage_msgs/msg/ViewsphereStep", "RIHS01_72342f55708b9684a8aede83ecf981c1b4ee16346b3ba029a2739e427e69cb16"),
-    ("vantage_msgs/msg/Grasp", "RIHS01_c4ebae9dcf56713b72ab0e72eb81f4ac9d9704528670f2adac765332ab11e506"),
+    (
+        "std_msgs/msg/String",
+        "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18",
+    ),
+    (
+        "sensor_msgs/msg/PointCloud2",
+        "RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5",
+    ),
+    (
+        "sensor_msgs/msg/JointState",
+        "RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e",
+    ),
+    (
+        "tf2_msgs/msg/TFMessage",
+        "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087",
+    ),
+    (
+        "visualization_msgs/msg/MarkerArray",
+        "RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf",
+    ),
+    (
+        "rcl_interfaces/msg/Log",
+        "RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac",
+    ),
+    (
+        "vantage_msgs/msg/GraspResult",
+        "RIHS01_2777a66d9188afb17f151df073d546a31d42d30216e7a34f5c2fce066e81526d",
+    ),
+    (
+        "vantage_msgs/msg/ViewsphereStep",
+        "RIHS01_72342f55708b9684a8aede83ecf981c1b4ee16346b3ba029a2739e427e69cb16",
+    ),
+    (
+        "vantage_msgs/msg/Grasp",
+        "RIHS01_c4ebae9dcf56713b72ab0e72eb81f4ac9d9704528670f2adac765332ab11e506",
+    ),
 ];
 
 const PRIMITIVES: &[&str] = &[

@@ -70,7 +70,9 @@ fn frame(title: &str, xlabel: &str, ylabel: &str, ranges: [(f64, f64); 2]) -> St
 }
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 fn polyline(s: &mut String, pts: &[(f64, f64)], colour: &str) {
@@ -81,7 +83,10 @@ fn polyline(s: &mut String, pts: &[(f64, f64)], colour: &str) {
         coords.join(" ")
     );
     for (x, y) in pts {
-        let _ = writeln!(s, r#"<circle cx="{x:.1}" cy="{y:.1}" r="3" fill="{colour}"/>"#);
+        let _ = writeln!(
+            s,
+            r#"<circle cx="{x:.1}" cy="{y:.1}" r="3" fill="{colour}"/>"#
+        );
     }
 }
 
@@ -99,7 +104,10 @@ fn polyline(s: &mut String, pts: &[(f64, f64)], colour: &str) {
 pub fn quality_svg(e: &EpisodeSummary) -> String {
     let n = e.qualities.len().max(2) - 1;
     let mut s = frame(
-        &format!("{} seed {} ({}): quality per view", e.object, e.seed, e.policy),
+        &format!(
+            "{} seed {} ({}): quality per view",
+            e.object, e.seed, e.policy
+        ),
         "view",
         "best quality (deg)",
         [(0.0, n as f64), (0.0, 180.0)],
@@ -136,7 +144,10 @@ pub fn path_svg(e: &EpisodeSummary) -> String {
     let (ax0, ax1) = range(&az);
     let (p0, p1) = range(&pol);
     let mut s = frame(
-        &format!("{} seed {}: camera path on the viewsphere", e.object, e.seed),
+        &format!(
+            "{} seed {}: camera path on the viewsphere",
+            e.object, e.seed
+        ),
         "azimuth (deg)",
         "polar (deg)",
         [(ax0, ax1), (p0, p1)],
@@ -144,12 +155,7 @@ pub fn path_svg(e: &EpisodeSummary) -> String {
     let pts: Vec<(f64, f64)> = az
         .iter()
         .zip(&pol)
-        .map(|(a, p)| {
-            (
-                scale(*a, ax0, ax1, M, W - M),
-                scale(*p, p0, p1, H - M, M),
-            )
-        })
+        .map(|(a, p)| (scale(*a, ax0, ax1, M, W - M), scale(*p, p0, p1, H - M, M)))
         .collect();
     polyline(&mut s, &pts, "#d62728");
     for (st, (x, y)) in e.step_msgs.iter().zip(&pts) {

@@ -168,7 +168,12 @@ mod tests {
 
     #[test]
     fn yaml_matches_rosbag2_layout() {
-        let p = QosProfile::new(History::Unknown, 0, Reliability::BestEffort, Durability::Volatile);
+        let p = QosProfile::new(
+            History::Unknown,
+            0,
+            Reliability::BestEffort,
+            Durability::Volatile,
+        );
         let yaml = offered_qos_yaml(&[p, p]);
         let want_one = "- history: unknown\n  depth: 0\n  reliability: best_effort\n  durability: volatile\n  deadline:\n    sec: 9223372036\n    nsec: 854775807\n  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n  liveliness: automatic\n  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions: false\n";
         assert_eq!(yaml, format!("{want_one}{want_one}"));
@@ -181,8 +186,14 @@ mod tests {
         assert_eq!(RosDuration::from_nanos(None), RosDuration::INFINITE);
         assert_eq!(
             RosDuration::from_nanos(Some(1_500_000_000)),
-            RosDuration { sec: 1, nsec: 500_000_000 }
+            RosDuration {
+                sec: 1,
+                nsec: 500_000_000
+            }
         );
-        assert_eq!(RosDuration::from_nanos(Some(u64::MAX)), RosDuration::INFINITE);
+        assert_eq!(
+            RosDuration::from_nanos(Some(u64::MAX)),
+            RosDuration::INFINITE
+        );
     }
 }

@@ -3,8 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::metadata::BagMetadata;
 use crate::BagError;
+use crate::metadata::BagMetadata;
 
 /// A channel (topic) of the bag.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -19,6 +19,8 @@ pub struct ChannelInfo {
     pub schema: String,
     /// Message encoding (`cdr`).
     pub message_encoding: String,
+    /// Channel metadata (`offered_qos_profiles`, `topic_type_hash`).
+    pub metadata: std::collections::BTreeMap<String, String>,
 }
 
 /// One recorded message.
@@ -59,9 +61,7 @@ impl BagContents {
 
     /// The messages of `topic`, in file order.
     pub fn on_topic<'a>(&'a self, topic: &'a str) -> impl Iterator<Item = &'a BagMessage> + 'a {
-        self.messages
-            .iter()
-            .filter(move |m| self.topic(m) == topic)
+        self.messages.iter().filter(move |m| self.topic(m) == topic)
     }
 }
 
@@ -141,6 +141,7 @@ pub fn read_bag(path: &Path) -> Result<BagContents, BagError> {
                     schema_encoding,
                     schema,
                     message_encoding: msg.channel.message_encoding.clone(),
+                    metadata: msg.channel.metadata.clone(),
                 });
                 ids.push(msg.channel.id);
                 ids.len() - 1

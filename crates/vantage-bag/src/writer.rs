@@ -19,13 +19,12 @@ use std::time::{Duration, Instant};
 
 use mcap::records::MessageHeader;
 
+use crate::BagError;
 use crate::metadata::{
-    BagMetadata, FileInformation, METADATA_VERSION, Nanos, Stamp, TopicInformation,
-    TopicMetadata,
+    BagMetadata, FileInformation, METADATA_VERSION, Nanos, Stamp, TopicInformation, TopicMetadata,
 };
 use crate::msgdef;
 use crate::qos::{QosProfile, offered_qos_yaml};
-use crate::BagError;
 
 /// How a [`BagWriter`] chunks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -104,6 +103,45 @@ struct Topic {
     pending: u64,
 }
 
+/// Rewrites the readable part of `bag` (e.g. one whose recorder was killed, without MCAP
+/// summary and footer) as a new, finished bag at `out`, like `ros2 bag reindex` /
+/// `mcap recover`. Returns the new metadata.
+pub fn recover(bag: &Path, out: &Path) -> Result<BagMetadata, BagError> {
+    let contents = crate::reader::read_bag(bag)?;
+    let mut writer = BagWriter::create(out, WriterOptions::default())?;
+    let mut ids = Vec::with_capacity(contents.channels.len());
+    for c in &contents.channels {
+        let offered_qos = c
+            .metadata
+            .get("offered_qos_profiles")
+            .map(|y| crate::qos::parse_offered_qos(y))
+            .transpose()
+            .map_err(|e| BagError::Yaml {
+                what: format!("parse offered_qos_profiles of {}", c.topic),
+                message: e.to_string(),
+            })?
+            .unwrap_or_default();
+        ids.push(writer.add_topic(&TopicSpec {
+            name: c.topic.clone(),
+            type_name: c.type_name.clone(),
+            offered_qos,
+        })?);
+    }
+    for m in &contents.messages {
+        let id = ids[m.channel];
+        writer.write(
+            id,
+            &OutMessage {
+                log_time: m.log_time,
+                publish_time: m.publish_time,
+                sequence: 0,
+                data: &m.data,
+            },
+        )?;
+    }
+    writer.finish()
+}
+
 /// Writes one bag folder. See the module docs.
 pub struct BagWriter {
     dir: PathBuf,
@@ -166,7 +204,11 @@ impl BagWriter {
         let file = File::create(&path).map_err(|e| BagError::io(&path, e))?;
         let mcap = mcap::WriteOptions::new()
             .profile("ros2")
-            .library(concat!("vantage-bag ", env!("CARGO_PKG_VERSION"), " (mcap-rs)"))
+            .library(concat!(
+                "vantage-bag ",
+                env!("CARGO_PKG_VERSION"),
+                " (mcap-rs)"
+            ))
             .compression(None)
             // Chunks are closed by this writer, so metadata.yaml can follow them.
             .chunk_size(None)

@@ -95,19 +95,29 @@ fn bag_reads_back_with_the_mcap_crate() {
         assert_eq!(info.topic_metadata.serialization_format, "cdr");
     }
     let qos = &meta.topics_with_message_count[0].topic_metadata;
-    assert_eq!(parse_offered_qos(&qos.offered_qos_profiles).unwrap(), specs()[0].offered_qos);
+    assert_eq!(
+        parse_offered_qos(&qos.offered_qos_profiles).unwrap(),
+        specs()[0].offered_qos
+    );
     assert!(qos.type_description_hash.starts_with("RIHS01_"));
 
     // The mcap crate: summary with statistics, schemas and channels as rosbag2 writes.
     let file = dir.join(&meta.relative_file_paths[0]);
-    assert_eq!(meta.relative_file_paths[0], format!("{}_0.mcap", dir.file_name().unwrap().to_str().unwrap()));
+    assert_eq!(
+        meta.relative_file_paths[0],
+        format!("{}_0.mcap", dir.file_name().unwrap().to_str().unwrap())
+    );
     let bytes = std::fs::read(&file).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
     let stats = summary.stats.as_ref().expect("statistics");
     assert_eq!(stats.message_count, 200);
     assert_eq!(stats.schema_count, 2, "one schema per type");
     assert_eq!(stats.channel_count, 3);
-    assert!(summary.chunk_indexes.len() > 5, "{} chunks", summary.chunk_indexes.len());
+    assert!(
+        summary.chunk_indexes.len() > 5,
+        "{} chunks",
+        summary.chunk_indexes.len()
+    );
     for ch in summary.channels.values() {
         let schema = ch.schema.as_ref().unwrap();
         assert_eq!(ch.message_encoding, "cdr");
@@ -121,7 +131,10 @@ fn bag_reads_back_with_the_mcap_crate() {
         assert!(ch.metadata.contains_key("offered_qos_profiles"));
         assert!(ch.metadata.contains_key("topic_type_hash"));
     }
-    let records: Vec<_> = mcap::MessageStream::new(&bytes).unwrap().map(|m| m.unwrap()).collect();
+    let records: Vec<_> = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .collect();
     assert_eq!(records.len(), 200);
     for (r, (topic, t, data)) in records.iter().zip(&msgs) {
         assert_eq!(r.channel.topic, specs()[*topic].name);
@@ -130,7 +143,11 @@ fn bag_reads_back_with_the_mcap_crate() {
         assert_eq!(&r.data[..], &data[..]);
     }
     // The rosbag2 metadata record.
-    let md = summary.metadata_indexes.iter().find(|m| m.name == "rosbag2").expect("rosbag2 record");
+    let md = summary
+        .metadata_indexes
+        .iter()
+        .find(|m| m.name == "rosbag2")
+        .expect("rosbag2 record");
     let rec = mcap::read::metadata(&bytes, md).unwrap();
     assert!(rec.metadata["serialized_metadata"].contains("storage_identifier: mcap"));
 

@@ -9,12 +9,13 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use vantage_episode::{
-    AlignedLearnedPolicy, DatagenParams, Dataset, EpisodeConfig, EvalParams, Explore3dPolicy, ExploreParams, Method, evaluate as run_eval,
-    generate, success_by_object_svg, success_vs_steps_svg,
+    AlignedLearnedPolicy, DatagenParams, Dataset, EpisodeConfig, EvalParams, Explore3dPolicy,
+    ExploreParams, Method, evaluate as run_eval, generate, success_by_object_svg,
+    success_vs_steps_svg,
 };
 use vantage_policy::{
-    ComponentRule, LearnedPolicy, Model, Policy, PolicySpec, SoftmaxParams, TrainParams, TrainingSample, cross_validate,
-    train as fit,
+    ComponentRule, LearnedPolicy, Model, Policy, PolicySpec, SoftmaxParams, TrainParams,
+    TrainingSample, cross_validate, train as fit,
 };
 use vantage_sim::Robot;
 
@@ -29,7 +30,11 @@ pub struct DatagenArgs {
     out: PathBuf,
     /// Object specs, comma-separated: built-in names, mesh paths, or gen:prism,
     /// gen:cylinder, gen:bowl, gen:compound (a new random shape per sample).
-    #[arg(long, value_delimiter = ',', default_value = "train_square_prism,train_bowl")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "train_square_prism,train_bowl"
+    )]
     objects: Vec<String>,
     /// Samples per object (the paper's no_data_point).
     #[arg(long, default_value_t = 200)]
@@ -92,7 +97,11 @@ pub struct EvaluateArgs {
     seed: u64,
     /// Methods, comma-separated: random, heuristic, learned, explore3d, oracle, and
     /// the names given with --model.
-    #[arg(long, value_delimiter = ',', default_value = "random,heuristic,learned,explore3d,oracle")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "random,heuristic,learned,explore3d,oracle"
+    )]
     methods: Vec<String>,
     /// Learned models as NAME=PATH (repeatable); `learned` defaults to the shipped model.
     #[arg(long)]
@@ -129,10 +138,17 @@ fn code_version() -> String {
 
 /// The current UTC time as RFC 3339 (`2026-01-31T12:00:00Z`).
 fn now_utc() -> String {
-    let secs = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    let secs = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
     let (days, rem) = (secs / 86_400, secs % 86_400);
     let (y, m, d) = civil_from_days(days as i64);
-    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
 }
 
 /// Days since 1970-01-01 to (year, month, day) (H. Hinnant's algorithm).
@@ -152,7 +168,10 @@ fn civil_from_days(z: i64) -> (i64, u32, u32) {
 /// `learned` meaning the shipped default model.
 pub fn build_policy(spec: &str, seed: u64, config: &EpisodeConfig) -> Result<Box<dyn Policy>> {
     if spec.trim().eq_ignore_ascii_case("explore3d") {
-        let params = ExploreParams { intrinsics: config.camera.intrinsics.scaled(64, 48), ..Default::default() };
+        let params = ExploreParams {
+            intrinsics: config.camera.intrinsics.scaled(64, 48),
+            ..Default::default()
+        };
         return Ok(Box::new(Explore3dPolicy::new(params)));
     }
     match PolicySpec::parse(spec, Some(Path::new(DEFAULT_MODEL)))? {
@@ -170,7 +189,12 @@ pub fn build_policy(spec: &str, seed: u64, config: &EpisodeConfig) -> Result<Box
 /// Whether a model was trained on the camera-aligned state (`"state": "aligned"` in
 /// its provenance parameters, as `vantage train --state aligned` writes).
 fn is_aligned(model: &Model) -> bool {
-    model.provenance().params.get("state").and_then(|s| s.as_str()) == Some("aligned")
+    model
+        .provenance()
+        .params
+        .get("state")
+        .and_then(|s| s.as_str())
+        == Some("aligned")
 }
 
 pub fn datagen(args: DatagenArgs, robot: &Arc<Robot>, config: &EpisodeConfig) -> Result<()> {
@@ -223,14 +247,22 @@ pub fn train(args: TrainArgs) -> Result<()> {
     let mut seeds = Vec::new();
     for dir in &args.data {
         let data = Dataset::load(dir).with_context(|| format!("loading {}", dir.display()))?;
-        seeds.push(data.params.get("seed").and_then(|s| s.as_u64()).unwrap_or(0));
+        seeds.push(
+            data.params
+                .get("seed")
+                .and_then(|s| s.as_u64())
+                .unwrap_or(0),
+        );
         for (s, l) in data.samples.iter().zip(&data.labels) {
             let state = match args.state.as_str() {
                 "paper" => s.paper_state(),
                 "aligned" => s.aligned_state(),
                 other => bail!("unknown --state {other:?}: expected paper or aligned"),
             };
-            samples.push(TrainingSample { state, label: l.label });
+            samples.push(TrainingSample {
+                state,
+                label: l.label,
+            });
         }
     }
     if samples.is_empty() {
@@ -238,19 +270,34 @@ pub fn train(args: TrainArgs) -> Result<()> {
     }
     let params = TrainParams {
         pca: ComponentRule::VarianceFraction(args.pca_variance),
-        classifier: SoftmaxParams { l2: args.l2, ..Default::default() },
+        classifier: SoftmaxParams {
+            l2: args.l2,
+            ..Default::default()
+        },
         ..Default::default()
     };
     let cv = cross_validate(&samples, &params, args.folds, args.seed)?;
     let mut model = fit(&samples, &params)?;
-    let train_acc = samples.iter().filter(|s| model.predict(&s.state) == s.label).count() as f64 / samples.len() as f64;
+    let train_acc = samples
+        .iter()
+        .filter(|s| model.predict(&s.state) == s.label)
+        .count() as f64
+        / samples.len() as f64;
     let p = model.provenance_mut();
-    p.dataset = args.data.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(",");
+    p.dataset = args
+        .data
+        .iter()
+        .map(|d| d.display().to_string())
+        .collect::<Vec<_>>()
+        .join(",");
     p.seed = seeds.first().copied().unwrap_or(0);
     p.code_version = code_version();
     p.created = now_utc();
     if let serde_json::Value::Object(map) = &mut p.params {
-        map.insert("state".into(), serde_json::Value::String(args.state.clone()));
+        map.insert(
+            "state".into(),
+            serde_json::Value::String(args.state.clone()),
+        );
         map.insert("cv_folds".into(), args.folds.into());
         map.insert("cv_seed".into(), args.seed.into());
         map.insert("cv_accuracy".into(), cv.accuracy_mean.into());
@@ -274,18 +321,29 @@ pub fn train(args: TrainArgs) -> Result<()> {
         100.0 * cv.accuracy_std,
         100.0 * train_acc
     );
-    println!("BENCH train: {:.2} s -> {}", t.elapsed().as_secs_f64(), args.out.display());
+    println!(
+        "BENCH train: {:.2} s -> {}",
+        t.elapsed().as_secs_f64(),
+        args.out.display()
+    );
     Ok(())
 }
 
 pub fn evaluate(args: EvaluateArgs, robot: &Arc<Robot>, config: &EpisodeConfig) -> Result<()> {
-    let mut params = EvalParams { poses_per_object: args.poses, seed: args.seed, oracle_depth: args.oracle_depth, ..Default::default() };
+    let mut params = EvalParams {
+        poses_per_object: args.poses,
+        seed: args.seed,
+        oracle_depth: args.oracle_depth,
+        ..Default::default()
+    };
     if let Some(objects) = args.objects {
         params.objects = objects;
     }
     let mut models: Vec<(String, PathBuf)> = vec![("learned".into(), PathBuf::from(DEFAULT_MODEL))];
     for m in &args.model {
-        let Some((name, path)) = m.split_once('=') else { bail!("--model {m:?}: expected NAME=PATH") };
+        let Some((name, path)) = m.split_once('=') else {
+            bail!("--model {m:?}: expected NAME=PATH")
+        };
         models.retain(|(n, _)| n != name);
         models.push((name.to_string(), PathBuf::from(path)));
     }
@@ -307,7 +365,9 @@ pub fn evaluate(args: EvaluateArgs, robot: &Arc<Robot>, config: &EpisodeConfig) 
         });
     }
     let date = now_utc();
-    let out = args.out.unwrap_or_else(|| PathBuf::from("results").join(&date[..10]));
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("results").join(&date[..10]));
     let poses = (params.objects.len() * params.poses_per_object) as u64;
     println!(
         "evaluate: {} objects x {} poses, seed {}, methods {:?}, {} threads",
@@ -338,12 +398,22 @@ pub fn evaluate(args: EvaluateArgs, robot: &Arc<Robot>, config: &EpisodeConfig) 
         "report": report,
     });
     write("results.json", &serde_json::to_string_pretty(&json)?)?;
-    write("fig5_success_by_object.svg", &success_by_object_svg(&report))?;
+    write(
+        "fig5_success_by_object.svg",
+        &success_by_object_svg(&report),
+    )?;
     for object in params.objects.iter().map(String::as_str).chain(["all"]) {
-        write(&format!("steps_{object}.svg"), &success_vs_steps_svg(&report, object))?;
+        write(
+            &format!("steps_{object}.svg"),
+            &success_vs_steps_svg(&report, object),
+        )?;
     }
     println!("{}", report.table());
-    let dropped: Vec<String> = report.dropped.iter().map(|(o, n)| format!("{o} {n}")).collect();
+    let dropped: Vec<String> = report
+        .dropped
+        .iter()
+        .map(|(o, n)| format!("{o} {n}"))
+        .collect();
     println!(
         "{} starts ({} poses; dropped with a good grasp at the first view: {})",
         report.starts.len(),
@@ -352,12 +422,18 @@ pub fn evaluate(args: EvaluateArgs, robot: &Arc<Robot>, config: &EpisodeConfig) 
     );
     let mut paper_three = 0.0;
     for t in &report.timings {
-        println!("BENCH evaluate {}: {} episodes in {:.1} s", t.method, t.episodes, t.seconds);
+        println!(
+            "BENCH evaluate {}: {} episodes in {:.1} s",
+            t.method, t.episodes, t.seconds
+        );
         if matches!(t.method.as_str(), "random" | "heuristic" | "learned") {
             paper_three += t.seconds;
         }
     }
-    println!("BENCH evaluate random+heuristic+learned: {paper_three:.1} s; total {seconds:.1} s -> {}", out.display());
+    println!(
+        "BENCH evaluate random+heuristic+learned: {paper_three:.1} s; total {seconds:.1} s -> {}",
+        out.display()
+    );
     Ok(())
 }
 

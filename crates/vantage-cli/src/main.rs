@@ -20,7 +20,11 @@ use vantage_episode::{EpisodeConfig, EpisodeTrace, Observation, SimIo, run_loop}
 use vantage_sim::Robot;
 
 #[derive(Parser)]
-#[command(name = "vantage", version, about = "Viewpoint optimization for grasp synthesis, in-process")]
+#[command(
+    name = "vantage",
+    version,
+    about = "Viewpoint optimization for grasp synthesis, in-process"
+)]
 struct Cli {
     /// The arm's URDF (default: the project's built-in arm).
     #[arg(long, global = true)]
@@ -71,7 +75,8 @@ enum Command {
 
 fn load_robot(urdf: Option<&Path>) -> Result<Arc<Robot>> {
     let robot = match urdf {
-        Some(path) => Robot::from_urdf_file(path).with_context(|| format!("loading URDF {}", path.display()))?,
+        Some(path) => Robot::from_urdf_file(path)
+            .with_context(|| format!("loading URDF {}", path.display()))?,
         None => Robot::default_arm(),
     };
     Ok(Arc::new(robot))
@@ -83,11 +88,13 @@ fn main() -> Result<()> {
     let config = EpisodeConfig::default();
     match cli.command {
         Command::Render { object, seed, out } => {
-            let (io, _sphere, (viewpoint, joints)) = SimIo::sample(&object, seed, robot.clone(), &config)?;
+            let (io, _sphere, (viewpoint, joints)) =
+                SimIo::sample(&object, seed, robot.clone(), &config)?;
             let pose = robot.camera_pose(&joints)?;
             let depth = config.camera.render(&io.scene.world_mesh(), &pose, seed)?;
             let cloud = depth.cloud();
-            let file = fs::File::create(&out).with_context(|| format!("creating {}", out.display()))?;
+            let file =
+                fs::File::create(&out).with_context(|| format!("creating {}", out.display()))?;
             write_ply(file, &cloud.points).with_context(|| format!("writing {}", out.display()))?;
             println!(
                 "rendered {object} (seed {seed}) from azimuth {:.1} deg, polar {:.1} deg: {} points -> {}",
@@ -97,10 +104,24 @@ fn main() -> Result<()> {
                 out.display()
             );
         }
-        Command::Episode { object, seed, policy, save, json } => {
+        Command::Episode {
+            object,
+            seed,
+            policy,
+            save,
+            json,
+        } => {
             let mut policy = commands::build_policy(&policy, seed, &config)?;
             let (mut io, sphere, start) = SimIo::sample(&object, seed, robot.clone(), &config)?;
-            let trace = run_loop(&mut io, policy.as_mut(), &robot, &sphere, start, &config.episode, (&object, seed))?;
+            let trace = run_loop(
+                &mut io,
+                policy.as_mut(),
+                &robot,
+                &sphere,
+                start,
+                &config.episode,
+                (&object, seed),
+            )?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&trace)?);
             } else {
@@ -121,8 +142,14 @@ fn main() -> Result<()> {
 }
 
 fn print_trace(trace: &EpisodeTrace) {
-    println!("episode: object {} seed {} policy {}", trace.object, trace.seed, trace.policy);
-    println!("{:>4} {:>8} {:>8} {:>7} {:>7} {:>10} {:>8} {:>5}  reason", "view", "az(deg)", "pol(deg)", "fused", "object", "unexplored", "quality", "step");
+    println!(
+        "episode: object {} seed {} policy {}",
+        trace.object, trace.seed, trace.policy
+    );
+    println!(
+        "{:>4} {:>8} {:>8} {:>7} {:>7} {:>10} {:>8} {:>5}  reason",
+        "view", "az(deg)", "pol(deg)", "fused", "object", "unexplored", "quality", "step"
+    );
     for v in &trace.views {
         println!(
             "{:>4} {:>8.1} {:>8.1} {:>7} {:>7} {:>10} {:>8} {:>5}  {}",
@@ -132,7 +159,9 @@ fn print_trace(trace: &EpisodeTrace) {
             v.fused_points,
             v.object_points,
             v.unexplored_points,
-            v.quality.map(|q| format!("{q:.1}")).unwrap_or_else(|| "-".into()),
+            v.quality
+                .map(|q| format!("{q:.1}"))
+                .unwrap_or_else(|| "-".into()),
             v.taken.map(|d| d.to_string()).unwrap_or_default(),
             v.reason.as_deref().unwrap_or("good grasp"),
         );
@@ -160,15 +189,25 @@ fn print_trace(trace: &EpisodeTrace) {
 fn save_episode(dir: &Path, trace: &EpisodeTrace, last: Option<&Observation>) -> Result<()> {
     fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     if let Some(obs) = last {
-        for (name, cloud) in [("object", &obs.object), ("table", &obs.table), ("unexplored", &obs.unexplored)] {
+        for (name, cloud) in [
+            ("object", &obs.object),
+            ("table", &obs.table),
+            ("unexplored", &obs.unexplored),
+        ] {
             let path = dir.join(format!("{name}.ply"));
-            let file = fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
-            write_ply(file, &cloud.points).with_context(|| format!("writing {}", path.display()))?;
+            let file =
+                fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+            write_ply(file, &cloud.points)
+                .with_context(|| format!("writing {}", path.display()))?;
         }
-        println!("saved the fused object, table and unexplored clouds (world frame, PLY) to {}", dir.display());
+        println!(
+            "saved the fused object, table and unexplored clouds (world frame, PLY) to {}",
+            dir.display()
+        );
     }
     let path = dir.join("trace.json");
-    fs::write(&path, serde_json::to_string_pretty(trace)?).with_context(|| format!("writing {}", path.display()))?;
+    fs::write(&path, serde_json::to_string_pretty(trace)?)
+        .with_context(|| format!("writing {}", path.display()))?;
     println!("saved trace to {}", path.display());
     Ok(())
 }

@@ -29,13 +29,26 @@ use vantage_policy::{Decision, Model, Policy, ViewGeometry};
 /// let s = aligned_state(&object, &Cloud::new(), &Pose::identity(), (0.1, 0.2));
 /// assert_eq!((s[50], s[51]), (0.1, 0.2));
 /// ```
-pub fn aligned_state(object: &Cloud, unexplored: &Cloud, camera: &Pose, rel: (f64, f64)) -> [f32; STATE_LEN] {
+pub fn aligned_state(
+    object: &Cloud,
+    unexplored: &Cloud,
+    camera: &Pose,
+    rel: (f64, f64),
+) -> [f32; STATE_LEN] {
     let forward = camera.rotation * Vector3::z();
     // The camera sits at the azimuth opposite to where it looks.
-    let azimuth = if forward.x.hypot(forward.y) < 1e-9 { 0.0 } else { (-forward.y).atan2(-forward.x) };
+    let azimuth = if forward.x.hypot(forward.y) < 1e-9 {
+        0.0
+    } else {
+        (-forward.y).atan2(-forward.x)
+    };
     let rot = Rotation3::from_axis_angle(&Vector3::z_axis(), -azimuth).cast::<f32>();
-    let turn = |c: &Cloud| Cloud { points: c.points.iter().map(|p| rot * p).collect() };
-    state_vector(&turn(object), &turn(unexplored), rel.0, rel.1).map(|s| s.0).unwrap_or([0.0; STATE_LEN])
+    let turn = |c: &Cloud| Cloud {
+        points: c.points.iter().map(|p| rot * p).collect(),
+    };
+    state_vector(&turn(object), &turn(unexplored), rel.0, rel.1)
+        .map(|s| s.0)
+        .unwrap_or([0.0; STATE_LEN])
 }
 
 /// The learned policy over the camera-aligned state ([`aligned_state`]): the same
@@ -51,7 +64,11 @@ pub struct AlignedLearnedPolicy {
 impl AlignedLearnedPolicy {
     /// A policy over `model` (trained with `vantage train --state aligned`), named `name`.
     pub fn new(model: Arc<Model>, name: impl Into<String>) -> Self {
-        Self { model, name: name.into(), haf: None }
+        Self {
+            model,
+            name: name.into(),
+            haf: None,
+        }
     }
 }
 
@@ -69,7 +86,12 @@ impl Policy for AlignedLearnedPolicy {
     }
 
     fn observe(&mut self, view: &ViewGeometry<'_>) {
-        self.haf = Some(aligned_state(view.object, view.unexplored, &view.camera, (0.0, 0.0)));
+        self.haf = Some(aligned_state(
+            view.object,
+            view.unexplored,
+            &view.camera,
+            (0.0, 0.0),
+        ));
     }
 
     fn decide(&mut self, ctx: &Decision<'_>) -> Direction {
@@ -98,7 +120,13 @@ mod tests {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let cloud = |rng: &mut ChaCha8Rng, n| Cloud {
                 points: (0..n)
-                    .map(|_| Point::new(rng.random_range(-0.04..0.03), rng.random_range(-0.02..0.05), rng.random_range(0.0..0.15)))
+                    .map(|_| {
+                        Point::new(
+                            rng.random_range(-0.04..0.03),
+                            rng.random_range(-0.02..0.05),
+                            rng.random_range(0.0..0.15),
+                        )
+                    })
                     .collect(),
             };
             let (object, unexplored) = (cloud(&mut rng, 200), cloud(&mut rng, 100));
@@ -106,12 +134,24 @@ mod tests {
             let vp = Viewpoint::new(rng.random_range(0.0..6.0), rng.random_range(0.3..1.2));
             // A quarter turn keeps grid cells exact.
             let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
-            let turned = |c: &Cloud| Cloud { points: c.points.iter().map(|p| turn.cast::<f32>() * p).collect() };
+            let turned = |c: &Cloud| Cloud {
+                points: c.points.iter().map(|p| turn.cast::<f32>() * p).collect(),
+            };
             let vp2 = Viewpoint::new(vp.azimuth + std::f64::consts::FRAC_PI_2, vp.polar);
             let a = aligned_state(&object, &unexplored, &sphere.camera_pose(vp), (0.0, 0.0));
-            let b = aligned_state(&turned(&object), &turned(&unexplored), &sphere.camera_pose(vp2), (0.0, 0.0));
+            let b = aligned_state(
+                &turned(&object),
+                &turned(&unexplored),
+                &sphere.camera_pose(vp2),
+                (0.0, 0.0),
+            );
             for i in 0..STATE_LEN {
-                assert!((a[i] - b[i]).abs() < 1e-4, "seed {seed} vp {vp:?}: feature {i}: {} vs {}", a[i], b[i]);
+                assert!(
+                    (a[i] - b[i]).abs() < 1e-4,
+                    "seed {seed} vp {vp:?}: feature {i}: {} vs {}",
+                    a[i],
+                    b[i]
+                );
             }
         }
     }

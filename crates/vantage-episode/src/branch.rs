@@ -7,7 +7,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use vantage_core::Direction;
 use vantage_grasp::GraspOutcome;
-use vantage_sim::{PoseSampling, Robot, Scene, TableSpec, Viewpoint, Viewsphere, reach, sample_start};
+use vantage_sim::{
+    PoseSampling, Robot, Scene, TableSpec, Viewpoint, Viewsphere, reach, sample_start,
+};
 
 use crate::shapes::{GENERATED_PREFIX, generated_shape};
 use crate::{EpisodeConfig, EpisodeError, EpisodeIo, Observation, SimIo, ViewTarget};
@@ -15,7 +17,9 @@ use crate::{EpisodeConfig, EpisodeError, EpisodeIo, Observation, SimIo, ViewTarg
 /// SplitMix64 of `a` combined with `b`: independent, well-spread seeds for every
 /// (run seed, object, sample, ...) tuple, whatever order they are computed in.
 pub(crate) fn mix_seed(a: u64, b: u64) -> u64 {
-    let mut z = a ^ b.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(0x632B_E59B_D9B4_E019);
+    let mut z = a ^ b
+        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add(0x632B_E59B_D9B4_E019);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
@@ -25,6 +29,9 @@ const SHAPE_SALT: u64 = 0x5_4A9E;
 const POSE_SALT: u64 = 0x9_05E;
 const START_SALT: u64 = 0x57_A27;
 
+/// A sampled world: the I/O, its viewsphere and the start (viewpoint, joints).
+pub(crate) type World = (SimIo, Viewsphere, (Viewpoint, Vec<f64>));
+
 /// A scene for `spec` (a built-in object, a mesh path, or `gen:<kind>` for a random
 /// generated shape) from `seed`: the object's name, the world and the start.
 pub(crate) fn scene_of(
@@ -32,27 +39,44 @@ pub(crate) fn scene_of(
     seed: u64,
     robot: &Arc<Robot>,
     config: &EpisodeConfig,
-) -> Result<(SimIo, Viewsphere, (Viewpoint, Vec<f64>)), EpisodeError> {
+) -> Result<World, EpisodeError> {
     let setup = |e: &dyn std::fmt::Display| EpisodeError::Setup(format!("{spec} seed {seed}: {e}"));
     let (name, mesh) = match spec.strip_prefix(GENERATED_PREFIX) {
         Some(kind) => generated_shape(kind, &mut ChaCha8Rng::seed_from_u64(seed ^ SHAPE_SALT))
             .ok_or_else(|| setup(&format!("unknown generated shape kind {kind:?}")))?,
-        None => (spec.to_string(), vantage_sim::object_mesh(spec).map_err(|e| setup(&e))?),
+        None => (
+            spec.to_string(),
+            vantage_sim::object_mesh(spec).map_err(|e| setup(&e))?,
+        ),
     };
     let sampling = PoseSampling {
         opening: f64::from(config.grasp.opening),
         standing_probability: config.scene.standing_probability,
         xy_range: config.scene.xy_range,
     };
-    let pose = vantage_sim::sample_object_pose(&mesh, &mut ChaCha8Rng::seed_from_u64(seed ^ POSE_SALT), &sampling)
-        .map_err(|e| setup(&e))?;
-    let scene = Scene { object_name: name, object: mesh, object_pose: pose, table: TableSpec::default() };
+    let pose = vantage_sim::sample_object_pose(
+        &mesh,
+        &mut ChaCha8Rng::seed_from_u64(seed ^ POSE_SALT),
+        &sampling,
+    )
+    .map_err(|e| setup(&e))?;
+    let scene = Scene {
+        object_name: name,
+        object: mesh,
+        object_pose: pose,
+        table: TableSpec::default(),
+    };
     let sphere = Viewsphere {
         centre: scene.viewsphere_centre(),
         radius: config.scene.radius,
         max_polar: config.scene.max_polar_deg.to_radians(),
     };
-    let start = sample_start(robot, &sphere, &mut ChaCha8Rng::seed_from_u64(seed ^ START_SALT)).map_err(|e| setup(&e))?;
+    let start = sample_start(
+        robot,
+        &sphere,
+        &mut ChaCha8Rng::seed_from_u64(seed ^ START_SALT),
+    )
+    .map_err(|e| setup(&e))?;
     let io = SimIo::new(scene, robot.clone(), config, seed)?;
     Ok((io, sphere, start))
 }
@@ -67,11 +91,19 @@ pub(crate) fn next_target(
 ) -> Option<ViewTarget> {
     let vp = sphere.step(from.viewpoint, dir, step_rad);
     let joints = reach(robot, sphere, vp, &from.joints).ok()?;
-    Some(ViewTarget { viewpoint: vp, joints, direction: Some(dir), step_index: from.step_index + 1 })
+    Some(ViewTarget {
+        viewpoint: vp,
+        joints,
+        direction: Some(dir),
+        step_index: from.step_index + 1,
+    })
 }
 
 /// Observes `target` with `io` and synthesizes a grasp on the result.
-pub(crate) fn view(io: &mut SimIo, target: &ViewTarget) -> Result<(Observation, GraspOutcome), EpisodeError> {
+pub(crate) fn view(
+    io: &mut SimIo,
+    target: &ViewTarget,
+) -> Result<(Observation, GraspOutcome), EpisodeError> {
     let obs = io.observe(target)?;
     let outcome = io.synthesize(&obs, target.step_index)?;
     Ok((obs, outcome))

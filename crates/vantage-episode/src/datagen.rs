@@ -131,10 +131,14 @@ pub fn generate(
     progress: &(dyn Fn() + Sync),
 ) -> Result<Dataset, DatagenError> {
     if params.objects.is_empty() || params.samples_per_object == 0 {
-        return Err(DatagenError::Empty { objects: params.objects.len(), samples: params.samples_per_object });
+        return Err(DatagenError::Empty {
+            objects: params.objects.len(),
+            samples: params.samples_per_object,
+        });
     }
-    let jobs: Vec<(usize, usize)> =
-        (0..params.objects.len()).flat_map(|o| (0..params.samples_per_object).map(move |s| (o, s))).collect();
+    let jobs: Vec<(usize, usize)> = (0..params.objects.len())
+        .flat_map(|o| (0..params.samples_per_object).map(move |s| (o, s)))
+        .collect();
     let results: Vec<Result<(RawSample, SampleLabel), DatagenError>> = jobs
         .par_iter()
         .map(|&(o, s)| {
@@ -203,7 +207,12 @@ fn one_sample(
             Err(e) => return Err(e.into()),
         }
     }
-    Err(DatagenError::NoUsableScene { object: spec.clone(), sample: s, attempts: params.attempts_per_sample, last })
+    Err(DatagenError::NoUsableScene {
+        object: spec.clone(),
+        sample: s,
+        attempts: params.attempts_per_sample,
+        last,
+    })
 }
 
 /// One attempt: `None` if a good grasp exists before the sample is taken.
@@ -218,14 +227,21 @@ fn try_sample(
     let (mut io, sphere, (start_vp, joints)) = scene_of(spec, seed, robot, config)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ WALK_SALT);
     let walk_len = rng.random_range(0..=params.max_walk_steps);
-    let mut target = ViewTarget { viewpoint: start_vp, joints, direction: None, step_index: 0 };
+    let mut target = ViewTarget {
+        viewpoint: start_vp,
+        joints,
+        direction: None,
+        step_index: 0,
+    };
     let (mut obs, outcome) = view(&mut io, &target)?;
     if outcome.success {
         return Ok(None);
     }
     let mut walk = Vec::new();
     for _ in 0..walk_len {
-        let Some(next) = random_step(&mut rng, robot, &sphere, &target, step_rad) else { break };
+        let Some(next) = random_step(&mut rng, robot, &sphere, &target, step_rad) else {
+            break;
+        };
         let (o, outcome) = view(&mut io, &next)?;
         if outcome.success {
             return Ok(None);
@@ -262,17 +278,29 @@ fn explore_directions(
     target: &ViewTarget,
     step_rad: f64,
 ) -> Result<[RawOutcome; 8], EpisodeError> {
-    let unreachable = RawOutcome { reachable: false, steps: None, quality: 0.0, pruned: false };
+    let unreachable = RawOutcome {
+        reachable: false,
+        steps: None,
+        quality: 0.0,
+        pruned: false,
+    };
     let mut outcomes = [unreachable; 8];
     // Fewest steps any direction reached so far.
     let mut global_best = u32::MAX;
     for dir in Direction::ALL {
-        let Some(first) = next_target(robot, sphere, target, dir, step_rad) else { continue };
+        let Some(first) = next_target(robot, sphere, target, dir, step_rad) else {
+            continue;
+        };
         let mut branch = io.clone();
         let (_, outcome) = view(&mut branch, &first)?;
         let mut best_quality = quality(&outcome);
         if outcome.success {
-            outcomes[dir.index()] = RawOutcome { reachable: true, steps: Some(1), quality: best_quality, pruned: false };
+            outcomes[dir.index()] = RawOutcome {
+                reachable: true,
+                steps: Some(1),
+                quality: best_quality,
+                pruned: false,
+            };
             global_best = 1;
             continue;
         }
@@ -288,11 +316,16 @@ fn explore_directions(
             if cap < 2 {
                 break;
             }
-            let mut rng = ChaCha8Rng::seed_from_u64(mix_seed(mix_seed(seed, 100 + dir.index() as u64), u64::from(search)));
+            let mut rng = ChaCha8Rng::seed_from_u64(mix_seed(
+                mix_seed(seed, 100 + dir.index() as u64),
+                u64::from(search),
+            ));
             let mut io = branch.clone();
             let mut at = first.clone();
             for steps in 2..=cap {
-                let Some(next) = random_step(&mut rng, robot, sphere, &at, step_rad) else { break };
+                let Some(next) = random_step(&mut rng, robot, sphere, &at, step_rad) else {
+                    break;
+                };
                 let (_, outcome) = view(&mut io, &next)?;
                 let q = quality(&outcome);
                 if outcome.success {
@@ -306,9 +339,19 @@ fn explore_directions(
         outcomes[dir.index()] = match own_best {
             Some((steps, q)) => {
                 global_best = global_best.min(steps);
-                RawOutcome { reachable: true, steps: Some(steps), quality: q, pruned: false }
+                RawOutcome {
+                    reachable: true,
+                    steps: Some(steps),
+                    quality: q,
+                    pruned: false,
+                }
             }
-            None => RawOutcome { reachable: true, steps: None, quality: best_quality, pruned },
+            None => RawOutcome {
+                reachable: true,
+                steps: None,
+                quality: best_quality,
+                pruned,
+            },
         };
     }
     Ok(outcomes)
@@ -338,7 +381,10 @@ mod tests {
         assert_eq!(a.step_limit, 3);
         for (s, l) in a.samples.iter().zip(&a.labels) {
             assert!(!s.object_cloud.is_empty(), "seed {}", s.seed);
-            assert_eq!(l.label, assign_label(&l.outcomes.map(|o| o.to_label_outcome()), 3));
+            assert_eq!(
+                l.label,
+                assign_label(&l.outcomes.map(|o| o.to_label_outcome()), 3)
+            );
             for o in &l.outcomes {
                 assert!(o.steps.is_none_or(|k| (1..=3).contains(&k)), "{o:?}");
             }

@@ -18,11 +18,11 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
+use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 use vantage_core::{Cloud, Direction, Point};
 use vantage_perception::{STATE_LEN, state_vector};
 use vantage_policy::DirectionOutcome;
-use nalgebra::Point3;
 use vantage_sim::{Viewpoint, Viewsphere};
 
 /// `format` of `manifest.json`.
@@ -58,9 +58,15 @@ impl RawOutcome {
     /// direction never reached a grasp and ranks below every quality.
     pub fn to_label_outcome(&self) -> DirectionOutcome {
         if self.reachable {
-            DirectionOutcome { steps: self.steps, quality: self.quality }
+            DirectionOutcome {
+                steps: self.steps,
+                quality: self.quality,
+            }
         } else {
-            DirectionOutcome { steps: None, quality: f32::NEG_INFINITY }
+            DirectionOutcome {
+                steps: None,
+                quality: f32::NEG_INFINITY,
+            }
         }
     }
 }
@@ -105,7 +111,9 @@ impl RawSample {
     /// exactly as the episode loop does.
     pub fn paper_state(&self) -> [f32; STATE_LEN] {
         let (da, dp) = self.viewpoint.relative_to(&self.start);
-        state_vector(&self.object_cloud, &self.unexplored, da, dp).map(|s| s.0).unwrap_or([0.0; STATE_LEN])
+        state_vector(&self.object_cloud, &self.unexplored, da, dp)
+            .map(|s| s.0)
+            .unwrap_or([0.0; STATE_LEN])
     }
 
     /// The camera-aligned state of this sample ([`crate::aligned_state`]).
@@ -116,7 +124,12 @@ impl RawSample {
             max_polar: self.max_polar,
         };
         let camera = sphere.camera_pose(self.viewpoint);
-        crate::aligned_state(&self.object_cloud, &self.unexplored, &camera, self.viewpoint.relative_to(&self.start))
+        crate::aligned_state(
+            &self.object_cloud,
+            &self.unexplored,
+            &camera,
+            self.viewpoint.relative_to(&self.start),
+        )
     }
 }
 
@@ -169,7 +182,9 @@ pub enum DatasetError {
         source: serde_json::Error,
     },
     /// A file is not of the expected kind or version.
-    #[error("{path}: expected format {expected:?} version {version}, found {found_format:?} version {found_version:?}")]
+    #[error(
+        "{path}: expected format {expected:?} version {version}, found {found_format:?} version {found_version:?}"
+    )]
     WrongFormat {
         /// The file.
         path: PathBuf,
@@ -251,7 +266,11 @@ impl Dataset {
             move |source| DatasetError::Io { path, source }
         };
         fs::create_dir_all(dir).map_err(io(dir))?;
-        let points: usize = self.samples.iter().map(|s| s.object_cloud.len() + s.unexplored.len()).sum();
+        let points: usize = self
+            .samples
+            .iter()
+            .map(|s| s.object_cloud.len() + s.unexplored.len())
+            .sum();
         let mut blob = Vec::with_capacity(points * 12);
         for s in &self.samples {
             for p in s.object_cloud.points.iter().chain(&s.unexplored.points) {
@@ -299,18 +318,33 @@ impl Dataset {
         let manifest: Manifest = read_json(&dir.join(MANIFEST), DATASET_FORMAT)?;
         let labels: LabelsFile = read_json(&dir.join(LABELS), LABELS_FORMAT)?;
         if labels.labels.len() != manifest.samples.len() {
-            return Err(DatasetError::LabelCount { samples: manifest.samples.len(), labels: labels.labels.len() });
+            return Err(DatasetError::LabelCount {
+                samples: manifest.samples.len(),
+                labels: labels.labels.len(),
+            });
         }
         let path = dir.join(CLOUDS);
-        let blob = fs::read(&path).map_err(|source| DatasetError::Io { path: path.clone(), source })?;
-        let points: usize = manifest.samples.iter().map(|s| s.object_points + s.unexplored_points).sum();
+        let blob = fs::read(&path).map_err(|source| DatasetError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        let points: usize = manifest
+            .samples
+            .iter()
+            .map(|s| s.object_points + s.unexplored_points)
+            .sum();
         let expected = points as u64 * 12;
         if blob.len() as u64 != expected {
-            return Err(DatasetError::BlobSize { path, expected, found: blob.len() as u64 });
+            return Err(DatasetError::BlobSize {
+                path,
+                expected,
+                found: blob.len() as u64,
+            });
         }
         let mut all = Vec::with_capacity(points);
         for (i, chunk) in blob.chunks_exact(12).enumerate() {
-            let c = |k: usize| f32::from_le_bytes([chunk[k], chunk[k + 1], chunk[k + 2], chunk[k + 3]]);
+            let c =
+                |k: usize| f32::from_le_bytes([chunk[k], chunk[k + 1], chunk[k + 2], chunk[k + 3]]);
             let p = Point::new(c(0), c(4), c(8));
             if !p.iter().all(|v| v.is_finite()) {
                 return Err(DatasetError::NonFinite { path, point: i });
@@ -319,7 +353,9 @@ impl Dataset {
         }
         let mut at = 0;
         let mut take = |n: usize| {
-            let cloud = Cloud { points: all[at..at + n].to_vec() };
+            let cloud = Cloud {
+                points: all[at..at + n].to_vec(),
+            };
             at += n;
             cloud
         };
@@ -354,9 +390,18 @@ impl Dataset {
 }
 
 /// Reads a JSON file after checking its `format` and `version`.
-fn read_json<T: serde::de::DeserializeOwned>(path: &Path, format: &'static str) -> Result<T, DatasetError> {
-    let text = fs::read_to_string(path).map_err(|source| DatasetError::Io { path: path.to_path_buf(), source })?;
-    let json = |source| DatasetError::Json { path: path.to_path_buf(), source };
+fn read_json<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    format: &'static str,
+) -> Result<T, DatasetError> {
+    let text = fs::read_to_string(path).map_err(|source| DatasetError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let json = |source| DatasetError::Json {
+        path: path.to_path_buf(),
+        source,
+    };
     let value: serde_json::Value = serde_json::from_str(&text).map_err(json)?;
     let found_format = value.get("format").and_then(|f| f.as_str());
     let found_version = value.get("version").and_then(|v| v.as_u64());
@@ -374,8 +419,14 @@ fn read_json<T: serde::de::DeserializeOwned>(path: &Path, format: &'static str) 
 
 /// Writes `value` as pretty JSON.
 fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), DatasetError> {
-    let text = serde_json::to_string_pretty(value).map_err(|source| DatasetError::Json { path: path.to_path_buf(), source })?;
-    fs::write(path, text).map_err(|source| DatasetError::Io { path: path.to_path_buf(), source })
+    let text = serde_json::to_string_pretty(value).map_err(|source| DatasetError::Json {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    fs::write(path, text).map_err(|source| DatasetError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 #[cfg(test)]
@@ -387,7 +438,13 @@ mod tests {
     fn random_cloud(rng: &mut ChaCha8Rng, n: usize) -> Cloud {
         Cloud {
             points: (0..n)
-                .map(|_| Point::new(rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1), rng.random_range(0.0..0.2)))
+                .map(|_| {
+                    Point::new(
+                        rng.random_range(-0.1..0.1),
+                        rng.random_range(-0.1..0.1),
+                        rng.random_range(0.0..0.2),
+                    )
+                })
                 .collect(),
         }
     }
@@ -404,7 +461,9 @@ mod tests {
                 max_polar: 1.48,
                 start: Viewpoint::new(rng.random_range(0.0..6.0), rng.random_range(0.3..1.3)),
                 viewpoint: Viewpoint::new(rng.random_range(0.0..6.0), rng.random_range(0.3..1.3)),
-                walk: (0..rng.random_range(0..4)).map(|_| Direction::ALL[rng.random_range(0..8)]).collect(),
+                walk: (0..rng.random_range(0..4))
+                    .map(|_| Direction::ALL[rng.random_range(0..8)])
+                    .collect(),
                 object_cloud: {
                     let n = rng.random_range(0..300);
                     random_cloud(&mut rng, n)
@@ -428,7 +487,11 @@ mod tests {
             .collect();
         Dataset {
             params: serde_json::json!({"seed": seed}),
-            provenance: DataProvenance { code_version: "test".into(), created: String::new(), seconds: 1.5 },
+            provenance: DataProvenance {
+                code_version: "test".into(),
+                created: String::new(),
+                seconds: 1.5,
+            },
             step_limit: 5,
             samples,
             labels,
@@ -439,7 +502,8 @@ mod tests {
     fn dataset_round_trips_bit_for_bit() {
         for seed in 0..5u64 {
             let data = random_dataset(seed);
-            let dir = std::env::temp_dir().join(format!("vantage-dataset-rt-{}-{seed}", std::process::id()));
+            let dir = std::env::temp_dir()
+                .join(format!("vantage-dataset-rt-{}-{seed}", std::process::id()));
             data.save(&dir).unwrap();
             let back = Dataset::load(&dir).unwrap();
             assert_eq!(back, data, "seed {seed}");
@@ -455,16 +519,34 @@ mod tests {
         let blob = dir.join(CLOUDS);
         let bytes = fs::read(&blob).unwrap();
         fs::write(&blob, &bytes[..bytes.len().saturating_sub(4)]).unwrap();
-        assert!(matches!(Dataset::load(&dir), Err(DatasetError::BlobSize { .. })));
+        assert!(matches!(
+            Dataset::load(&dir),
+            Err(DatasetError::BlobSize { .. })
+        ));
         fs::write(&blob, &bytes).unwrap();
-        fs::write(dir.join(LABELS), r#"{"format": "vantage-labels", "version": 2}"#).unwrap();
-        assert!(matches!(Dataset::load(&dir), Err(DatasetError::WrongFormat { found_version: Some(2), .. })));
+        fs::write(
+            dir.join(LABELS),
+            r#"{"format": "vantage-labels", "version": 2}"#,
+        )
+        .unwrap();
+        assert!(matches!(
+            Dataset::load(&dir),
+            Err(DatasetError::WrongFormat {
+                found_version: Some(2),
+                ..
+            })
+        ));
         fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
     fn unreachable_outcome_ranks_lowest() {
-        let o = RawOutcome { reachable: false, steps: Some(1), quality: 80.0, pruned: false };
+        let o = RawOutcome {
+            reachable: false,
+            steps: Some(1),
+            quality: 80.0,
+            pruned: false,
+        };
         let l = o.to_label_outcome();
         assert_eq!(l.steps, None);
         assert_eq!(l.quality, f32::NEG_INFINITY);

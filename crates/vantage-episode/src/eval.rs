@@ -10,7 +10,10 @@ use vantage_policy::{HeuristicPolicy, LearnedPolicy, Model, Policy, RandomPolicy
 use vantage_sim::{BuiltinObject, Robot};
 
 use crate::branch::{mix_seed, view};
-use crate::{AlignedLearnedPolicy, EpisodeConfig, EpisodeError, Explore3dPolicy, ExploreParams, SimIo, ViewTarget, bfs_oracle, run_loop};
+use crate::{
+    AlignedLearnedPolicy, EpisodeConfig, EpisodeError, Explore3dPolicy, ExploreParams, SimIo,
+    ViewTarget, bfs_oracle, run_loop,
+};
 
 /// Parameters of an evaluation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -30,7 +33,10 @@ pub struct EvalParams {
 impl Default for EvalParams {
     fn default() -> Self {
         Self {
-            objects: BuiltinObject::TEST.iter().map(|o| o.name().to_string()).collect(),
+            objects: BuiltinObject::TEST
+                .iter()
+                .map(|o| o.name().to_string())
+                .collect(),
             poses_per_object: 200,
             seed: 0,
             oracle_depth: 3,
@@ -141,7 +147,7 @@ pub struct EvalReport {
     /// Step limit of the episodes.
     pub max_steps: u32,
     /// Poses dropped per object because the first view already had a good grasp.
-    pub dropped: Vec<(String, usize)>,
+    pub dropped: Dropped,
     /// The starts, shared by every method.
     pub starts: Vec<Start>,
     /// Method names in the order run.
@@ -153,6 +159,9 @@ pub struct EvalReport {
     /// Time per method, and for selecting the starts (`"starts"`).
     pub timings: Vec<MethodTiming>,
 }
+
+/// Poses dropped per object (name, count) because the first view had a good grasp.
+pub type Dropped = Vec<(String, usize)>;
 
 /// The scene seed of pose `pose` of a run with seed `seed` (the same for every object).
 pub fn pose_seed(seed: u64, pose: usize) -> u64 {
@@ -167,25 +176,39 @@ pub fn select_starts(
     robot: &Arc<Robot>,
     config: &EpisodeConfig,
     progress: &(dyn Fn() + Sync),
-) -> Result<(Vec<Start>, Vec<(String, usize)>), EpisodeError> {
-    let jobs: Vec<(usize, usize)> =
-        (0..params.objects.len()).flat_map(|o| (0..params.poses_per_object).map(move |p| (o, p))).collect();
+) -> Result<(Vec<Start>, Dropped), EpisodeError> {
+    let jobs: Vec<(usize, usize)> = (0..params.objects.len())
+        .flat_map(|o| (0..params.poses_per_object).map(move |p| (o, p)))
+        .collect();
     let kept: Vec<Result<Option<Start>, EpisodeError>> = jobs
         .par_iter()
         .map(|&(o, pose)| {
             let object = &params.objects[o];
             let seed = pose_seed(params.seed, pose);
             let r = (|| {
-                let (mut io, _, (viewpoint, joints)) = SimIo::sample(object, seed, robot.clone(), config)?;
-                let (_, outcome) = view(&mut io, &ViewTarget { viewpoint, joints, direction: None, step_index: 0 })?;
-                Ok((!outcome.success).then(|| Start { object: object.clone(), pose, seed }))
+                let (mut io, _, (viewpoint, joints)) =
+                    SimIo::sample(object, seed, robot.clone(), config)?;
+                let (_, outcome) = view(
+                    &mut io,
+                    &ViewTarget {
+                        viewpoint,
+                        joints,
+                        direction: None,
+                        step_index: 0,
+                    },
+                )?;
+                Ok((!outcome.success).then(|| Start {
+                    object: object.clone(),
+                    pose,
+                    seed,
+                }))
             })();
             progress();
             r
         })
         .collect();
     let mut starts = Vec::new();
-    let mut dropped: Vec<(String, usize)> = params.objects.iter().map(|o| (o.clone(), 0)).collect();
+    let mut dropped: Dropped = params.objects.iter().map(|o| (o.clone(), 0)).collect();
     for (r, &(o, _)) in kept.into_iter().zip(&jobs) {
         match r? {
             Some(s) => starts.push(s),
@@ -203,20 +226,38 @@ pub fn run_method(
     config: &EpisodeConfig,
     oracle_depth: u32,
 ) -> Result<(bool, u32), EpisodeError> {
-    let (mut io, sphere, (viewpoint, joints)) = SimIo::sample(&start.object, start.seed, robot.clone(), config)?;
+    let (mut io, sphere, (viewpoint, joints)) =
+        SimIo::sample(&start.object, start.seed, robot.clone(), config)?;
     let mut policy: Box<dyn Policy> = match method {
         Method::Oracle => {
-            let target = ViewTarget { viewpoint, joints, direction: None, step_index: 0 };
+            let target = ViewTarget {
+                viewpoint,
+                joints,
+                direction: None,
+                step_index: 0,
+            };
             let depth = oracle_depth.min(config.episode.max_steps);
-            let r = bfs_oracle(io, robot, &sphere, target, config.episode.step_deg.to_radians(), depth)?;
+            let r = bfs_oracle(
+                io,
+                robot,
+                &sphere,
+                target,
+                config.episode.step_deg.to_radians(),
+                depth,
+            )?;
             return Ok((r.steps.is_some(), r.steps.unwrap_or(depth)));
         }
         Method::Random => Box::new(RandomPolicy::new(start.seed)),
         Method::Heuristic => Box::new(HeuristicPolicy),
         Method::Learned { model, .. } => Box::new(LearnedPolicy::new(model.clone())),
-        Method::AlignedLearned { model, name } => Box::new(AlignedLearnedPolicy::new(model.clone(), name.clone())),
+        Method::AlignedLearned { model, name } => {
+            Box::new(AlignedLearnedPolicy::new(model.clone(), name.clone()))
+        }
         Method::Explore3d => {
-            let params = ExploreParams { intrinsics: config.camera.intrinsics.scaled(64, 48), ..Default::default() };
+            let params = ExploreParams {
+                intrinsics: config.camera.intrinsics.scaled(64, 48),
+                ..Default::default()
+            };
             Box::new(Explore3dPolicy::new(params))
         }
     };
@@ -267,7 +308,11 @@ pub fn evaluate(
             .map(|(i, s)| {
                 let (success, steps) = run_method(method, s, robot, config, params.oracle_depth)?;
                 progress();
-                Ok(EpisodeResult { start: i, success, steps })
+                Ok(EpisodeResult {
+                    start: i,
+                    success,
+                    steps,
+                })
             })
             .collect();
         results.push(r?);
@@ -305,22 +350,40 @@ fn summarise(
     max_steps: u32,
 ) -> Vec<SummaryRow> {
     let oracle = methods.iter().position(|m| m == "oracle");
-    let groups = params.objects.iter().map(|o| Some(o.as_str())).chain([None]);
+    let groups = params
+        .objects
+        .iter()
+        .map(|o| Some(o.as_str()))
+        .chain([None]);
     let mut rows = Vec::new();
     for group in groups {
-        let in_group: Vec<usize> = (0..starts.len()).filter(|&i| group.is_none_or(|o| starts[i].object == o)).collect();
+        let in_group: Vec<usize> = (0..starts.len())
+            .filter(|&i| group.is_none_or(|o| starts[i].object == o))
+            .collect();
         for (m, name) in methods.iter().enumerate() {
             let r = &results[m];
             let n = in_group.len();
             let success_after = (1..=max_steps)
                 .map(|k| {
-                    let hits = in_group.iter().filter(|&&i| r[i].success && r[i].steps <= k).count();
+                    let hits = in_group
+                        .iter()
+                        .filter(|&&i| r[i].success && r[i].steps <= k)
+                        .count();
                     if n == 0 { 0.0 } else { hits as f64 / n as f64 }
                 })
                 .collect();
-            let mean_steps = mean(in_group.iter().filter(|&&i| r[i].success).map(|&i| f64::from(r[i].steps)));
+            let mean_steps = mean(
+                in_group
+                    .iter()
+                    .filter(|&&i| r[i].success)
+                    .map(|&i| f64::from(r[i].steps)),
+            );
             let common: Vec<usize> = match oracle {
-                Some(o) => in_group.iter().copied().filter(|&i| r[i].success && results[o][i].success).collect(),
+                Some(o) => in_group
+                    .iter()
+                    .copied()
+                    .filter(|&i| r[i].success && results[o][i].success)
+                    .collect(),
                 None => Vec::new(),
             };
             let mean_steps_common = mean(common.iter().map(|&i| f64::from(r[i].steps)));
@@ -403,7 +466,9 @@ impl EvalReport {
 
     /// The summary row of `object` (or `"all"`) and `method`.
     pub fn row(&self, object: &str, method: &str) -> Option<&SummaryRow> {
-        self.rows.iter().find(|r| r.object == object && r.method == method)
+        self.rows
+            .iter()
+            .find(|r| r.object == object && r.method == method)
     }
 }
 
@@ -421,13 +486,25 @@ mod tests {
             seed: 5,
             oracle_depth: 1,
         };
-        let methods = [Method::Random, Method::Heuristic, Method::Explore3d, Method::Oracle];
+        let methods = [
+            Method::Random,
+            Method::Heuristic,
+            Method::Explore3d,
+            Method::Oracle,
+        ];
         let a = evaluate(&params, &methods, &robot, &config, &|| {}).unwrap();
         let b = evaluate(&params, &methods, &robot, &config, &|| {}).unwrap();
-        assert_eq!((&a.starts, &a.results, &a.rows), (&b.starts, &b.results, &b.rows), "params {params:?}");
+        assert_eq!(
+            (&a.starts, &a.results, &a.rows),
+            (&b.starts, &b.results, &b.rows),
+            "params {params:?}"
+        );
         let all = a.row("all", "random").unwrap();
         assert_eq!(all.episodes, a.starts.len());
-        assert_eq!(a.dropped.iter().map(|d| d.1).sum::<usize>() + a.starts.len(), 6);
+        assert_eq!(
+            a.dropped.iter().map(|d| d.1).sum::<usize>() + a.starts.len(),
+            6
+        );
         // Success after k steps never decreases with k.
         for r in &a.rows {
             assert!(r.success_after.windows(2).all(|w| w[0] <= w[1]), "{r:?}");

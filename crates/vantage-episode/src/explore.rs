@@ -18,7 +18,10 @@ pub struct ExploreParams {
 impl Default for ExploreParams {
     /// The default camera at 64 x 48 pixels; `near` = 3 cm.
     fn default() -> Self {
-        Self { intrinsics: Intrinsics::default().scaled(64, 48), near: 0.03 }
+        Self {
+            intrinsics: Intrinsics::default().scaled(64, 48),
+            near: 0.03,
+        }
     }
 }
 
@@ -69,7 +72,10 @@ const NEAR_UNEXPLORED: u8 = 3;
 impl Explore3dPolicy {
     /// A policy with these settings.
     pub fn new(params: ExploreParams) -> Self {
-        Self { params, ..Self::default() }
+        Self {
+            params,
+            ..Self::default()
+        }
     }
 
     /// The scores of the last [`Policy::observe`] (indexed by [`Direction::index`]).
@@ -82,7 +88,9 @@ impl Explore3dPolicy {
     fn mark_near(&mut self, object: &[Point], unexplored: &[Point]) {
         self.near.clear();
         self.near.resize(unexplored.len(), false);
-        let Some((lo, hi)) = bounds(object) else { return };
+        let Some((lo, hi)) = bounds(object) else {
+            return;
+        };
         let cell = self.params.near.max(1e-3);
         let origin = lo - nalgebra::Vector3::repeat(cell);
         let dims = ((hi - origin) / cell).map(|v| v.floor() as usize + 2);
@@ -107,7 +115,11 @@ impl Explore3dPolicy {
                             continue;
                         }
                         let (cx, cy, cz) = (cx as usize, cy as usize, cz as usize);
-                        if cx < dims.x && cy < dims.y && cz < dims.z && self.occupied[index(cx, cy, cz)] {
+                        if cx < dims.x
+                            && cy < dims.y
+                            && cz < dims.z
+                            && self.occupied[index(cx, cy, cz)]
+                        {
                             *flag = true;
                             break 'search;
                         }
@@ -120,7 +132,11 @@ impl Explore3dPolicy {
 
 fn bounds(points: &[Point]) -> Option<(Point, Point)> {
     let first = *points.first()?;
-    Some(points.iter().fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p))))
+    Some(
+        points
+            .iter()
+            .fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p))),
+    )
 }
 
 impl Policy for Explore3dPolicy {
@@ -154,7 +170,16 @@ impl Policy for Explore3dPolicy {
                 .points
                 .iter()
                 .zip(&self.near)
-                .map(|(p, &near)| (p, if near { NEAR_UNEXPLORED } else { FAR_UNEXPLORED }));
+                .map(|(p, &near)| {
+                    (
+                        p,
+                        if near {
+                            NEAR_UNEXPLORED
+                        } else {
+                            FAR_UNEXPLORED
+                        },
+                    )
+                });
             for (p, kind) in object.chain(unexplored) {
                 let c: Point3<f32> = camera_from_world * p;
                 if c.z <= 0.0 {
@@ -170,7 +195,11 @@ impl Policy for Explore3dPolicy {
                     *px = (c.z, kind);
                 }
             }
-            self.scores[d] = self.zbuf.iter().filter(|(_, kind)| *kind == NEAR_UNEXPLORED).count() as i64;
+            self.scores[d] = self
+                .zbuf
+                .iter()
+                .filter(|(_, kind)| *kind == NEAR_UNEXPLORED)
+                .count() as i64;
         }
     }
 

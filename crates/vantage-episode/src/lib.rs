@@ -22,28 +22,28 @@ mod eval;
 mod explore;
 mod oracle;
 mod plots;
-mod shapes;
 mod runner;
+mod shapes;
 mod sim_io;
 mod stitch;
 
 pub use aligned::{AlignedLearnedPolicy, aligned_state};
+pub use config::{EpisodeConfig, LoopConfig, SceneConfig};
 pub use datagen::{DatagenError, DatagenParams, generate};
 pub use dataset::{
-    DATASET_FORMAT, DATASET_VERSION, DataProvenance, Dataset, DatasetError, LABELS_FORMAT, RawOutcome, RawSample,
-    SampleLabel,
+    DATASET_FORMAT, DATASET_VERSION, DataProvenance, Dataset, DatasetError, LABELS_FORMAT,
+    RawOutcome, RawSample, SampleLabel,
 };
 pub use eval::{
-    EpisodeResult, EvalParams, EvalReport, Method, MethodTiming, Start, SummaryRow, evaluate, pose_seed, run_method,
-    select_starts,
+    Dropped, EpisodeResult, EvalParams, EvalReport, Method, MethodTiming, Start, SummaryRow, evaluate,
+    pose_seed, run_method, select_starts,
 };
 pub use explore::{Explore3dPolicy, ExploreParams};
 pub use oracle::{OracleResult, bfs_oracle};
 pub use plots::{success_by_object_svg, success_vs_steps_svg};
-pub use shapes::{GENERATED_PREFIX, SHAPE_KINDS, generated_shape};
-pub use config::{EpisodeConfig, LoopConfig, SceneConfig};
 pub use runner::{
     EpisodeError, EpisodeIo, EpisodeTrace, Observation, StepRecord, ViewTarget, run_loop,
 };
+pub use shapes::{GENERATED_PREFIX, SHAPE_KINDS, generated_shape};
 pub use sim_io::{Sampled, SimIo, StartView, run_sim_episode, sample_scene};
 pub use stitch::{StitchConfig, StitchError, Stitcher};

@@ -47,7 +47,10 @@ pub fn bfs_oracle(
     let (_, outcome) = view(&mut io, &start)?;
     let mut views = 1;
     if outcome.success {
-        return Ok(OracleResult { steps: Some(0), views });
+        return Ok(OracleResult {
+            steps: Some(0),
+            views,
+        });
     }
     let mut frontier = vec![(io, start)];
     for depth in 1..=max_depth {
@@ -55,12 +58,17 @@ pub fn bfs_oracle(
         let mut next = Vec::new();
         for (io, at) in &frontier {
             for dir in Direction::ALL {
-                let Some(target) = next_target(robot, sphere, at, dir, step_rad) else { continue };
+                let Some(target) = next_target(robot, sphere, at, dir, step_rad) else {
+                    continue;
+                };
                 let mut child = io.clone();
                 let (_, outcome) = view(&mut child, &target)?;
                 views += 1;
                 if outcome.success {
-                    return Ok(OracleResult { steps: Some(depth), views });
+                    return Ok(OracleResult {
+                        steps: Some(depth),
+                        views,
+                    });
                 }
                 if !last {
                     next.push((child, target));

@@ -38,34 +38,71 @@ pub fn generated_shape(kind: &str, rng: &mut ChaCha8Rng) -> Option<(String, Mesh
     let mm = |v: f32| (v * 1000.0).round() as i32;
     match kind {
         "prism" => {
-            let (w, d, h) = (rng.random_range(0.035..0.085f32), rng.random_range(0.035..0.085f32), rng.random_range(0.08..0.2f32));
+            let (w, d, h) = (
+                rng.random_range(0.035..0.085f32),
+                rng.random_range(0.035..0.085f32),
+                rng.random_range(0.08..0.2f32),
+            );
             let mesh = Mesh::cuboid(Vector3::new(w, d, h), Point3::new(0.0, 0.0, h / 2.0));
             Some((format!("gen:prism{}x{}x{}", mm(w), mm(d), mm(h)), mesh))
         }
         "cylinder" => {
-            let (r, h) = (rng.random_range(0.02..0.045f32), rng.random_range(0.06..0.2f32));
+            let (r, h) = (
+                rng.random_range(0.02..0.045f32),
+                rng.random_range(0.06..0.2f32),
+            );
             if rng.random_bool(0.5) {
                 let wall = rng.random_range(0.003..0.005f32);
                 let inner = r - wall;
-                let profile = [(0.0, 0.0), (r, 0.0), (r, h), (inner, h), (inner, wall), (0.0, wall)];
-                Some((format!("gen:cup{}x{}", mm(r), mm(h)), Mesh::revolve(&profile, SEGMENTS)))
+                let profile = [
+                    (0.0, 0.0),
+                    (r, 0.0),
+                    (r, h),
+                    (inner, h),
+                    (inner, wall),
+                    (0.0, wall),
+                ];
+                Some((
+                    format!("gen:cup{}x{}", mm(r), mm(h)),
+                    Mesh::revolve(&profile, SEGMENTS),
+                ))
             } else {
-                Some((format!("gen:cylinder{}x{}", mm(r), mm(h)), Mesh::cylinder(r, h, SEGMENTS)))
+                Some((
+                    format!("gen:cylinder{}x{}", mm(r), mm(h)),
+                    Mesh::cylinder(r, h, SEGMENTS),
+                ))
             }
         }
         "bowl" => {
-            let (r, h) = (rng.random_range(0.05..0.09f32), rng.random_range(0.035..0.07f32));
+            let (r, h) = (
+                rng.random_range(0.05..0.09f32),
+                rng.random_range(0.035..0.07f32),
+            );
             let foot = r * rng.random_range(0.4..0.6f32);
-            Some((format!("gen:bowl{}x{}", mm(r), mm(h)), bowl(r, foot, h, 0.004, 0.005)))
+            Some((
+                format!("gen:bowl{}x{}", mm(r), mm(h)),
+                bowl(r, foot, h, 0.004, 0.005),
+            ))
         }
         "compound" => {
-            let (w, d, h) = (rng.random_range(0.05..0.1f32), rng.random_range(0.04..0.07f32), rng.random_range(0.03..0.08f32));
+            let (w, d, h) = (
+                rng.random_range(0.05..0.1f32),
+                rng.random_range(0.04..0.07f32),
+                rng.random_range(0.03..0.08f32),
+            );
             let mut mesh = Mesh::cuboid(Vector3::new(w, d, h), Point3::new(0.0, 0.0, h / 2.0));
-            let (w2, d2, h2) = (w * rng.random_range(0.3..0.6f32), d * rng.random_range(0.5..0.9f32), rng.random_range(0.04..0.12f32));
+            let (w2, d2, h2) = (
+                w * rng.random_range(0.3..0.6f32),
+                d * rng.random_range(0.5..0.9f32),
+                rng.random_range(0.04..0.12f32),
+            );
             let x = (w - w2) / 2.0 * rng.random_range(-1.0..1.0f32);
             let top = Mesh::cuboid(Vector3::new(w2, d2, h2), Point3::new(0.0, 0.0, h2 / 2.0));
             mesh.append(&top.transformed(&Isometry3::translation(f64::from(x), 0.0, f64::from(h))));
-            Some((format!("gen:compound{}x{}x{}+{}", mm(w), mm(d), mm(h), mm(h2)), mesh))
+            Some((
+                format!("gen:compound{}x{}x{}+{}", mm(w), mm(d), mm(h), mm(h2)),
+                mesh,
+            ))
         }
         _ => None,
     }
@@ -104,7 +141,10 @@ mod tests {
                 let mut rng = ChaCha8Rng::seed_from_u64(seed);
                 let (name, mesh) = generated_shape(kind, &mut rng).unwrap();
                 let (lo, hi) = mesh.bounds().unwrap();
-                assert!(lo.z.abs() < 1e-6 && hi.z > 0.03 && hi.z < 0.21, "{kind} seed {seed} {name}: z {lo} {hi}");
+                assert!(
+                    lo.z.abs() < 1e-6 && hi.z > 0.03 && hi.z < 0.21,
+                    "{kind} seed {seed} {name}: z {lo} {hi}"
+                );
                 assert!(mesh.signed_volume() > 0.0, "{kind} seed {seed} {name}");
             }
         }

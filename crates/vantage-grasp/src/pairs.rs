@@ -109,21 +109,23 @@ pub(crate) fn score_unit_pairs(
     let mut gate = f32::NEG_INFINITY;
     // `min_cos` squared, negative (always passing) while no bound applies.
     let mut min_cos2 = -1.0f32;
-    grid.for_each_pair_within(max_w, |a, b, d2| {
+    grid.for_each_pair_within(max_w, |i, j, line| {
+        let d2 = line.norm_squared();
         if d2 < min2 || d2 > max2 {
             return;
         }
-        let (a, b) = (a.min(b), a.max(b));
-        let line = points[b] - points[a];
         scored += 1;
-        let da = line.dot(&normals[a]);
+        // The quality is symmetric in the two contacts; `i` is the side that stays the
+        // same across consecutive calls.
+        let da = line.dot(&normals[i]);
         if da * da < min_cos2 * d2 {
             return;
         }
-        let db = line.dot(&normals[b]);
+        let db = line.dot(&normals[j]);
         if db * db < min_cos2 * d2 {
             return;
         }
+        let (a, b) = (i.min(j), i.max(j));
         let inv = 1.0 / d2.sqrt();
         let q = quality_from_cosines(da.abs() * inv, db.abs() * inv);
         if best.is_none_or(|(bq, ..)| q > bq) {

@@ -178,12 +178,13 @@ impl PointGrid {
         dx * dx + dy * dy + dz * dz
     }
 
-    /// Calls `f(i, j, d2)` once for every unordered pair of distinct indexed points
-    /// within distance `r` of each other (inclusive), `d2` being their squared
-    /// distance. Each pair is visited from one end only, so this does about half the
-    /// distance tests of a [`PointGrid::for_each_within_d2`] query per point. The order
-    /// of the pairs and of `i`, `j` within a pair is unspecified (but deterministic).
-    /// A negative or NaN `r` finds nothing.
+    /// Calls `f(i, j, offset)` once for every unordered pair of distinct indexed points
+    /// within distance `r` of each other (inclusive), `offset` being `points[j] -
+    /// points[i]`. Each pair is visited from one end only, so this does about half the
+    /// distance tests of a [`PointGrid::for_each_within_d2`] query per point. The
+    /// order of the pairs and of `i`, `j` within a pair is unspecified but
+    /// deterministic; consecutive calls mostly share `i`. A negative or NaN `r` finds
+    /// nothing.
     ///
     /// ```
     /// use vantage_core::Point;
@@ -191,19 +192,23 @@ impl PointGrid {
     /// let pts = [Point::new(0.0, 0.0, 0.0), Point::new(0.01, 0.0, 0.0), Point::new(0.5, 0.0, 0.0)];
     /// let grid = PointGrid::new(&pts, 0.02).unwrap();
     /// let mut pairs = Vec::new();
-    /// grid.for_each_pair_within(0.02, |i, j, _| pairs.push((i.min(j), i.max(j))));
+    /// grid.for_each_pair_within(0.02, |i, j, offset| {
+    ///     assert!((offset - (pts[j] - pts[i])).norm() < 1e-9);
+    ///     pairs.push((i.min(j), i.max(j)));
+    /// });
     /// assert_eq!(pairs, [(0, 1)]);
     /// ```
-    pub fn for_each_pair_within(&self, r: f32, mut f: impl FnMut(usize, usize, f32)) {
+    pub fn for_each_pair_within(&self, r: f32, mut f: impl FnMut(usize, usize, &Vector3<f32>)) {
         let r2 = r * r;
         for s in 0..self.ids.len() {
             let p = self.point(s);
             let (lo, hi) = (p.map(|c| c - r), p.map(|c| c + r));
+            let i = self.ids[s] as usize;
             self.for_each_range(&lo, &hi, |range| {
                 for t in range.start.max(s + 1)..range.end {
-                    let d2 = self.dist2(t, &p);
-                    if d2 <= r2 {
-                        f(self.ids[s] as usize, self.ids[t] as usize, d2);
+                    let d = Vector3::new(self.xs[t] - p.x, self.ys[t] - p.y, self.zs[t] - p.z);
+                    if d.norm_squared() <= r2 {
+                        f(i, self.ids[t] as usize, &d);
                     }
                 }
             });

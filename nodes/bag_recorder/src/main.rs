@@ -20,14 +20,17 @@ use futures::StreamExt;
 use vantage_bag::qos as bq;
 use vantage_bag::writer::{BagWriter, OutMessage, TopicId, TopicSpec, WriterOptions};
 use vantage_ros::ros2_client::dds::rustdds::{
-    self, RepresentationIdentifier, no_key, policy, QosPolicyBuilder,
+    self, QosPolicyBuilder, RepresentationIdentifier, no_key, policy,
 };
 use vantage_ros::ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use vantage_ros::ros2_client::{MessageTypeName, Name, QosProfile};
 use vantage_ros::{DdsSettings, NoParams, NodeHandle, RosArgs, shutdown_signal};
 
 #[derive(Parser, Debug)]
-#[command(name = "bag_recorder", about = "Record Vantage topics into a rosbag2 (MCAP) bag")]
+#[command(
+    name = "bag_recorder",
+    about = "Record Vantage topics into a rosbag2 (MCAP) bag"
+)]
 struct Opts {
     /// Bag folder to create (must not exist or be empty). Default: bag_<unix time>.
     #[arg(short, long)]
@@ -79,16 +82,44 @@ fn table() -> Vec<Recordable> {
             "sensor_msgs/msg/PointCloud2",
             sub_qos(Reliability::BestEffort, Durability::Volatile, 20),
         ),
-        r("/joint_states", "sensor_msgs/msg/JointState", reliable.clone()),
+        r(
+            "/joint_states",
+            "sensor_msgs/msg/JointState",
+            reliable.clone(),
+        ),
         r("/tf", "tf2_msgs/msg/TFMessage", reliable.clone()),
         r("/tf_static", "tf2_msgs/msg/TFMessage", latched.clone()),
         r("/robot_description", "std_msgs/msg/String", latched.clone()),
-        r("/stitcher/object_points", "sensor_msgs/msg/PointCloud2", reliable.clone()),
-        r("/stitcher/table_points", "sensor_msgs/msg/PointCloud2", reliable.clone()),
-        r("/stitcher/unexplored_points", "sensor_msgs/msg/PointCloud2", reliable.clone()),
-        r("/viewsphere/step", "vantage_msgs/msg/ViewsphereStep", reliable.clone()),
-        r("/grasp_result", "vantage_msgs/msg/GraspResult", latched.clone()),
-        r("/grasp_markers", "visualization_msgs/msg/MarkerArray", reliable.clone()),
+        r(
+            "/stitcher/object_points",
+            "sensor_msgs/msg/PointCloud2",
+            reliable.clone(),
+        ),
+        r(
+            "/stitcher/table_points",
+            "sensor_msgs/msg/PointCloud2",
+            reliable.clone(),
+        ),
+        r(
+            "/stitcher/unexplored_points",
+            "sensor_msgs/msg/PointCloud2",
+            reliable.clone(),
+        ),
+        r(
+            "/viewsphere/step",
+            "vantage_msgs/msg/ViewsphereStep",
+            reliable.clone(),
+        ),
+        r(
+            "/grasp_result",
+            "vantage_msgs/msg/GraspResult",
+            latched.clone(),
+        ),
+        r(
+            "/grasp_markers",
+            "visualization_msgs/msg/MarkerArray",
+            reliable.clone(),
+        ),
         r("/rosout", "rcl_interfaces/msg/Log", reliable.clone()),
     ]
 }
@@ -109,7 +140,10 @@ impl no_key::DeserializerAdapter<RawCdr> for RawAdapter {
     type Error = Infallible;
     type Decoded = RawCdr;
     fn supported_encodings() -> &'static [RepresentationIdentifier] {
-        &[RepresentationIdentifier::CDR_LE, RepresentationIdentifier::CDR_BE]
+        &[
+            RepresentationIdentifier::CDR_LE,
+            RepresentationIdentifier::CDR_BE,
+        ]
     }
     fn transform_decoded(decoded: RawCdr) -> RawCdr {
         decoded
@@ -209,9 +243,14 @@ async fn main() -> Result<()> {
             .filter(|n| !selected.iter().any(|t| t.name == n.as_str()))
             .collect();
         if !unknown.is_empty() {
-            bail!("unknown topics {unknown:?}; recordable: {:?}", table().iter().map(|t| t.name).collect::<Vec<_>>());
+            bail!(
+                "unknown topics {unknown:?}; recordable: {:?}",
+                table().iter().map(|t| t.name).collect::<Vec<_>>()
+            );
         }
-        selected.retain(|t| opts.topics.iter().any(|n| n == t.name) || (opts.rosout && t.name == "/rosout"));
+        selected.retain(|t| {
+            opts.topics.iter().any(|n| n == t.name) || (opts.rosout && t.name == "/rosout")
+        });
     }
     let dir = opts
         .output
@@ -231,7 +270,10 @@ async fn main() -> Result<()> {
         let resolved = node.resolve(t.name)?;
         let name = Name::parse(&resolved).map_err(|e| anyhow::anyhow!("{resolved}: {e:?}"))?;
         let mut parts = t.type_name.split('/');
-        let (pkg, ty) = (parts.next().unwrap_or_default(), parts.next_back().unwrap_or_default());
+        let (pkg, ty) = (
+            parts.next().unwrap_or_default(),
+            parts.next_back().unwrap_or_default(),
+        );
         let topic = node
             .node()
             .create_topic(&name, MessageTypeName::new(pkg, ty), &t.qos)

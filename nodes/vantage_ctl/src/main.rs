@@ -50,9 +50,37 @@ enum Command {
     },
 }
 
+/// `GraspResult` for printing: `uint8[]` as a list of numbers (`ros2 topic echo`
+/// prints it so; the wire type keeps it as bytes, which YAML cannot express).
+#[derive(serde::Serialize)]
+struct Printable<'a> {
+    header: &'a vantage_msgs::std_msgs::Header,
+    success: bool,
+    reason: &'a str,
+    grasp: &'a vantage_msgs::vantage_msgs::Grasp,
+    steps: u32,
+    policy: &'a str,
+    object: &'a str,
+    seed: u64,
+    directions: &'a [u8],
+    qualities: &'a [f64],
+}
+
 /// Prints a message the way `ros2 topic echo` does: YAML, then `---`.
-fn echo(msg: &GraspResult) {
-    match serde_yaml::to_string(msg) {
+fn echo(m: &GraspResult) {
+    let p = Printable {
+        header: &m.header,
+        success: m.success,
+        reason: &m.reason,
+        grasp: &m.grasp,
+        steps: m.steps,
+        policy: &m.policy,
+        object: &m.object,
+        seed: m.seed,
+        directions: &m.directions,
+        qualities: &m.qualities,
+    };
+    match serde_yaml::to_string(&p) {
         Ok(y) => print!("{y}---\n"),
         Err(e) => eprintln!("cannot print the result: {e}"),
     }
@@ -71,7 +99,8 @@ async fn main() -> ExitCode {
 
 async fn run() -> anyhow::Result<ExitCode> {
     let (rest, args) = RosArgs::from_env()?;
-    let cli = Cli::parse_from(rest);
+    // `rest` is the command line without the program name and the ROS arguments.
+    let cli = Cli::parse_from(std::iter::once("vantage_ctl".to_string()).chain(rest));
     let mut node = NodeHandle::<NoParams>::new("vantage_ctl", &args)?;
     let results = node.subscription::<GraspResult>("/grasp_result", qos::transient_local())?;
     let secs = |t: f64| Duration::try_from_secs_f64(t).unwrap_or(Duration::from_secs(60));

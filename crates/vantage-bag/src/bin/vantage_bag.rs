@@ -2,6 +2,7 @@
 //!
 //!     vantage_bag info BAG                      topics, types, counts, QoS
 //!     vantage_bag analyze BAG [--plots DIR] [--json]
+//!     vantage_bag recover BAG OUT               finish a killed recorder's bag
 //!
 //! BAG is a bag folder (metadata.yaml + .mcap) or an .mcap file; a bag whose recorder
 //! was killed is read up to its last complete chunk.
@@ -26,6 +27,13 @@ enum Command {
         /// Bag folder or .mcap file.
         bag: PathBuf,
     },
+    /// Rewrite the readable part of a bag (e.g. after a killed recorder) as a finished bag.
+    Recover {
+        /// Bag folder or .mcap file.
+        bag: PathBuf,
+        /// New bag folder.
+        out: PathBuf,
+    },
     /// Print each episode (steps, directions, qualities, result, timings) and plot it.
     Analyze {
         /// Bag folder or .mcap file.
@@ -43,7 +51,8 @@ fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Info { bag } => {
-            let contents = reader::read_bag(&bag).with_context(|| format!("reading {}", bag.display()))?;
+            let contents =
+                reader::read_bag(&bag).with_context(|| format!("reading {}", bag.display()))?;
             println!("file: {}", contents.mcap_path.display());
             if let Some(why) = &contents.truncated {
                 println!("truncated: {why} (read up to the last complete chunk)");
@@ -60,11 +69,23 @@ fn main() -> Result<()> {
                             .find(|t| t.topic_metadata.name == c.topic)
                     })
                     .map_or_else(|| "-".to_string(), |t| t.message_count.to_string());
-                println!("  {:<32} {:<36} {:>6} (metadata.yaml: {listed})", c.topic, c.type_name, n);
+                println!(
+                    "  {:<32} {:<36} {:>6} (metadata.yaml: {listed})",
+                    c.topic, c.type_name, n
+                );
             }
         }
+        Command::Recover { bag, out } => {
+            let meta = vantage_bag::writer::recover(&bag, &out)?;
+            println!(
+                "recovered {} messages into {}",
+                meta.message_count,
+                out.display()
+            );
+        }
         Command::Analyze { bag, plots, json } => {
-            let contents = reader::read_bag(&bag).with_context(|| format!("reading {}", bag.display()))?;
+            let contents =
+                reader::read_bag(&bag).with_context(|| format!("reading {}", bag.display()))?;
             let episodes = analysis::episodes(&contents)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&episodes)?);
@@ -75,11 +96,16 @@ fn main() -> Result<()> {
                 print!("{}", analysis::report(&episodes));
             }
             if let Some(dir) = plots {
-                std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+                std::fs::create_dir_all(&dir)
+                    .with_context(|| format!("creating {}", dir.display()))?;
                 for (i, e) in episodes.iter().enumerate() {
-                    for (name, svg) in [("quality", plot::quality_svg(e)), ("path", plot::path_svg(e))] {
+                    for (name, svg) in [
+                        ("quality", plot::quality_svg(e)),
+                        ("path", plot::path_svg(e)),
+                    ] {
                         let path = dir.join(format!("{name}_{i}.svg"));
-                        std::fs::write(&path, svg).with_context(|| format!("writing {}", path.display()))?;
+                        std::fs::write(&path, svg)
+                            .with_context(|| format!("writing {}", path.display()))?;
                         if !json {
                             println!("wrote {}", path.display());
                         }
