@@ -413,3 +413,48 @@ def world_box_footprint(points: np.ndarray, centre_xy, yaw: float) -> np.ndarray
     c, s = np.cos(yaw), np.sin(yaw)
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     return (points - np.array([centre_xy[0], centre_xy[1], 0.0])) @ rot
+
+
+# ----------------------------------------------------------------- staggered start
+
+
+class NodeSets:
+    """Several NodeSets (one per node) behaving as one for assert_alive()."""
+
+    def __init__(self, sets):
+        self.sets = list(sets)
+
+    def assert_alive(self) -> None:
+        for s in self.sets:
+            s.assert_alive()
+
+    @property
+    def names(self):
+        return [n for s in self.sets for n in s.names]
+
+    def __getitem__(self, name):
+        for s in self.sets:
+            if name in s.names:
+                return s[name]
+        raise KeyError(name)
+
+
+def start_staggered(start_nodes, names, delay: float = 0.5, **kw) -> NodeSets:
+    """start_nodes() one node at a time, ``delay`` seconds apart.
+
+    Why: with the rclpy peer already up, starting several Rust nodes at the same
+    instant leaves some of them undiscovered by the Fast DDS peer for tens of seconds
+    in about half the runs (neither their node names nor their endpoints appear; the
+    nodes run and see each other). test_interop_graph.py starts the node set at once,
+    as a launch script does, and shows that defect; the other tests start the nodes
+    0.5 s apart (6 of 6 starts discovered) so that they test what they are about.
+    """
+    sets = []
+    for i, name in enumerate(names):
+        if i:
+            import time
+
+            time.sleep(delay)
+        overrides = {name: kw["params_overrides"][name]} if name in kw.get("params_overrides", {}) else None
+        sets.append(start_nodes([name], params_overrides=overrides))
+    return NodeSets(sets)

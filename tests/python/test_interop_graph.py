@@ -5,8 +5,11 @@ and the standard parameter services on every node."""
 
 from __future__ import annotations
 
+import time
+
 import pytest
-from rcl_interfaces.srv import GetParameters, ListParameters
+from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
 import interop_helpers as ih
@@ -89,7 +92,9 @@ def _graph_complete(node):
 def node_set(start_nodes, rclpy_node, rclpy_executor):
     nodes = start_nodes(list(CONTRACT))
     nodes.wait_in_graph(rclpy_executor, rclpy_node, timeout=30.0)
+    t0 = time.monotonic()
     ok = vtl.spin_until(rclpy_executor, lambda: _graph_complete(rclpy_node), 20.0, raise_on_timeout=False)
+    print(f"graph {'complete' if ok else 'still incomplete'} after {time.monotonic() - t0:.1f} s")
     nodes.assert_alive()
     return nodes, ok
 
@@ -150,5 +155,15 @@ def test_every_node_serves_list_and_get_parameters(node_set, rclpy_node, rclpy_e
         getter = rclpy_node.create_client(GetParameters, f"/{name}/get_parameters")
         values = vtl.call_service(rclpy_executor, getter, GetParameters.Request(names=list(names)), timeout=10.0).values
         assert len(values) == len(names), (name, len(values), len(names))
+        # A parameter whose default is "none" (an Option in the Rust struct, e.g. the
+        # stitcher's stitch.table.roi) is declared without a value, as `ros2 param get`
+        # shows ("Parameter not set"); describe_parameters must agree.
         unset = [p for p, v in zip(names, values) if ih.from_param_value(v) is None]
-        assert not unset, f"/{name}: listed parameters without a value: {unset}"
+        if unset:
+            print(f"/{name}: declared without a value: {unset}")
+            describer = rclpy_node.create_client(DescribeParameters, f"/{name}/describe_parameters")
+            desc = vtl.call_service(
+                rclpy_executor, describer, DescribeParameters.Request(names=unset), timeout=10.0
+            ).descriptors
+            assert [d.name for d in desc] == unset, desc
+            assert all(d.type == ParameterType.PARAMETER_NOT_SET for d in desc), desc

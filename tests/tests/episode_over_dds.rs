@@ -11,7 +11,12 @@ use vantage_msgs::vantage_msgs::{GraspResult, StartEpisode, StartEpisodeRequest}
 use vantage_ros::{NoParams, NodeHandle, RosArgs, qos};
 
 const DOMAIN: u16 = 31;
-const NODES: [&str; 4] = ["camera_sim", "stitcher", "grasp_synthesizer", "viewpoint_policy"];
+const NODES: [&str; 4] = [
+    "camera_sim",
+    "stitcher",
+    "grasp_synthesizer",
+    "viewpoint_policy",
+];
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn dds_episodes_equal_in_process_episodes() {
@@ -21,20 +26,34 @@ async fn dds_episodes_equal_in_process_episodes() {
     }
     nodes.wait_for_logs(" up", Duration::from_secs(30)).unwrap();
     let ctx = context(DOMAIN).unwrap();
-    let mut node = NodeHandle::<NoParams>::with_context(&ctx, "episode_test", &RosArgs::default()).unwrap();
+    let mut node =
+        NodeHandle::<NoParams>::with_context(&ctx, "episode_test", &RosArgs::default()).unwrap();
     let results = node
         .subscription::<GraspResult>("/grasp_result", qos::transient_local())
         .unwrap();
-    let client = node.client::<StartEpisode>("/viewpoint_policy/start_episode").unwrap();
+    let client = node
+        .client::<StartEpisode>("/viewpoint_policy/start_episode")
+        .unwrap();
     let robot = Arc::new(vantage_sim::Robot::default_arm());
     let config = EpisodeConfig::default();
     let mut multi_step = false;
-    for (object, seed, policy) in [("drill", 3u64, "heuristic"), ("bowl", 5, "heuristic"), ("square_prism", 2, "random")] {
+    for (object, seed, policy) in [
+        ("drill", 3u64, "heuristic"),
+        ("bowl", 5, "heuristic"),
+        ("square_prism", 2, "random"),
+    ] {
         let mut p = vantage_policy::policy_from_spec(policy, seed).unwrap();
         let want = run_sim_episode(object, seed, p.as_mut(), robot.clone(), &config).unwrap();
         let asked = vantage_msgs::builtin_interfaces::Time::now();
-        let req = StartEpisodeRequest { object: object.into(), seed, policy: policy.into() };
-        let reply = node.call(&client, req, Duration::from_secs(60)).await.unwrap();
+        let req = StartEpisodeRequest {
+            object: object.into(),
+            seed,
+            policy: policy.into(),
+        };
+        let reply = node
+            .call(&client, req, Duration::from_secs(60))
+            .await
+            .unwrap();
         assert!(reply.accepted, "{object} {seed}: {}", reply.reason);
         let got = loop {
             let (m, _) = tokio::time::timeout(Duration::from_secs(120), results.async_take())
@@ -58,7 +77,9 @@ async fn dds_episodes_equal_in_process_episodes() {
         }
         if let Some(g) = &want.grasp {
             let p = &got.grasp.pose.pose.position;
-            let d = (p.x - g.pose.translation.x).abs() + (p.y - g.pose.translation.y).abs() + (p.z - g.pose.translation.z).abs();
+            let d = (p.x - g.pose.translation.x).abs()
+                + (p.y - g.pose.translation.y).abs()
+                + (p.z - g.pose.translation.z).abs();
             assert!(d < 1e-4, "{ctx}");
         }
         multi_step |= want.steps >= 2;

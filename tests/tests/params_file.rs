@@ -53,13 +53,19 @@ fn a_wrong_key_names_the_file_and_the_key() {
     let dir = std::env::temp_dir().join(format!("vantage-params-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("bad.yaml");
-    std::fs::write(&file, "stitcher:\n  ros__parameters:\n    stitch:\n      voxl: 0.01\n").unwrap();
+    std::fs::write(
+        &file,
+        "stitcher:\n  ros__parameters:\n    stitch:\n      voxl: 0.01\n",
+    )
+    .unwrap();
     let argv = ["--ros-args", "--params-file"]
         .into_iter()
         .map(String::from)
         .chain([file.display().to_string()]);
     let (_, args) = RosArgs::parse(argv).unwrap();
-    let e = load_params::<stitcher::StitcherParams>("stitcher", &args).unwrap_err().to_string();
+    let e = load_params::<stitcher::StitcherParams>("stitcher", &args)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("bad.yaml") && e.contains("stitch.voxl"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -26,12 +26,18 @@ struct Direct {
 
 impl Direct {
     fn stamp(&self) -> Time {
-        Time { sec: self.clock, nanosec: 0 }
+        Time {
+            sec: self.clock,
+            nanosec: 0,
+        }
     }
 
     fn tick(&mut self) -> Time {
         self.clock += 1;
-        Time { sec: self.clock, nanosec: 0 }
+        Time {
+            sec: self.clock,
+            nanosec: 0,
+        }
     }
 
     fn deliver(&mut self, view: ViewMessages) {
@@ -64,7 +70,11 @@ impl Link for &mut Direct {
         Ok(views)
     }
 
-    fn synthesize(&mut self, req: SynthesizeGraspRequest, _t: Duration) -> Result<SynthesizeGraspResponse, String> {
+    fn synthesize(
+        &mut self,
+        req: SynthesizeGraspRequest,
+        _t: Duration,
+    ) -> Result<SynthesizeGraspResponse, String> {
         Ok(self.grasp.handle(&req, self.stamp()).response)
     }
 }
@@ -93,15 +103,31 @@ fn node_logic_episodes_equal_in_process_episodes() {
         direct.stitcher.on_tf(&statics, true);
         let reset_time = direct.stamp();
         let stamp = direct.tick();
-        let (reply, view) = direct
-            .camera
-            .reset(&ResetSceneRequest { object: object.into(), seed }, stamp);
+        let (reply, view) = direct.camera.reset(
+            &ResetSceneRequest {
+                object: object.into(),
+                seed,
+            },
+            stamp,
+        );
         assert!(reply.success, "{}", reply.reason);
         direct.deliver(view.unwrap());
 
         let mut p = params.build_policy(policy, seed).unwrap();
-        let spec = EpisodeSpec { object: object.into(), seed, policy: p.name().into() };
-        let got = run_episode(&mut direct, &params, &robot, p.as_mut(), &spec, &reply, reset_time);
+        let spec = EpisodeSpec {
+            object: object.into(),
+            seed,
+            policy: p.name().into(),
+        };
+        let got = run_episode(
+            &mut direct,
+            &params,
+            &robot,
+            p.as_mut(),
+            &spec,
+            &reply,
+            reset_time,
+        );
 
         let mut p = vantage_policy::policy_from_spec(policy, seed).unwrap();
         let want = run_sim_episode(object, seed, p.as_mut(), robot.clone(), &config).unwrap();
@@ -115,10 +141,21 @@ fn node_logic_episodes_equal_in_process_episodes() {
         assert_eq!(got.qualities, q, "{ctx}");
         if let Some(g) = &want.grasp {
             let p = &got.grasp.pose.pose.position;
-            assert_eq!((p.x, p.y, p.z), (g.pose.translation.x, g.pose.translation.y, g.pose.translation.z), "{ctx}");
+            assert_eq!(
+                (p.x, p.y, p.z),
+                (
+                    g.pose.translation.x,
+                    g.pose.translation.y,
+                    g.pose.translation.z
+                ),
+                "{ctx}"
+            );
         }
         steps_seen.push(want.steps);
     }
     println!("steps per episode: {steps_seen:?}");
-    assert!(steps_seen.iter().any(|s| *s >= 2), "no multi-step episode: {steps_seen:?}");
+    assert!(
+        steps_seen.iter().any(|s| *s >= 2),
+        "no multi-step episode: {steps_seen:?}"
+    );
 }

@@ -9,13 +9,12 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use vantage_episode::{
-    AlignedLearnedPolicy, DatagenParams, Dataset, EpisodeConfig, EvalParams, Explore3dPolicy,
-    ExploreParams, Method, evaluate as run_eval, generate, success_by_object_svg,
-    success_vs_steps_svg,
+    DatagenParams, Dataset, EpisodeConfig, EvalParams, Explore3dPolicy, ExploreParams, Method,
+    evaluate as run_eval, generate, success_by_object_svg, success_vs_steps_svg,
 };
 use vantage_policy::{
-    ComponentRule, LearnedPolicy, Model, Policy, PolicySpec, SoftmaxParams, TrainParams,
-    TrainingSample, cross_validate, train as fit,
+    ComponentRule, Model, Policy, PolicySpec, SoftmaxParams, TrainParams, TrainingSample,
+    cross_validate, train as fit,
 };
 use vantage_sim::Robot;
 
@@ -174,27 +173,7 @@ pub fn build_policy(spec: &str, seed: u64, config: &EpisodeConfig) -> Result<Box
         };
         return Ok(Box::new(Explore3dPolicy::new(params)));
     }
-    match PolicySpec::parse(spec, Some(Path::new(DEFAULT_MODEL)))? {
-        PolicySpec::Learned(path) => {
-            let model = Arc::new(Model::load(&path)?);
-            if is_aligned(&model) {
-                return Ok(Box::new(AlignedLearnedPolicy::new(model, "learned")));
-            }
-            Ok(Box::new(LearnedPolicy::new(model)))
-        }
-        other => Ok(other.build(seed)?),
-    }
-}
-
-/// Whether a model was trained on the camera-aligned state (`"state": "aligned"` in
-/// its provenance parameters, as `vantage train --state aligned` writes).
-fn is_aligned(model: &Model) -> bool {
-    model
-        .provenance()
-        .params
-        .get("state")
-        .and_then(|s| s.as_str())
-        == Some("aligned")
+    Ok(PolicySpec::parse(spec, Some(Path::new(DEFAULT_MODEL)))?.build(seed)?)
 }
 
 pub fn datagen(args: DatagenArgs, robot: &Arc<Robot>, config: &EpisodeConfig) -> Result<()> {
@@ -360,7 +339,7 @@ pub fn evaluate(args: EvaluateArgs, robot: &Arc<Robot>, config: &EpisodeConfig) 
                 };
                 let model = Arc::new(Model::load(path)?);
                 let name = other.to_string();
-                if is_aligned(&model) { Method::AlignedLearned { name, model } } else { Method::Learned { name, model } }
+                Method::Learned { name, model }
             }
         });
     }

@@ -116,7 +116,7 @@ impl RawSample {
             .unwrap_or([0.0; STATE_LEN])
     }
 
-    /// The camera-aligned state of this sample ([`crate::aligned_state`]).
+    /// The camera-aligned state of this sample ([`vantage_policy::aligned_state`]).
     pub fn aligned_state(&self) -> [f32; STATE_LEN] {
         let sphere = Viewsphere {
             centre: Point3::from(self.centre),
@@ -124,7 +124,7 @@ impl RawSample {
             max_polar: self.max_polar,
         };
         let camera = sphere.camera_pose(self.viewpoint);
-        crate::aligned_state(
+        vantage_policy::aligned_state(
             &self.object_cloud,
             &self.unexplored,
             &camera,

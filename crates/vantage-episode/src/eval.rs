@@ -11,8 +11,8 @@ use vantage_sim::{BuiltinObject, Robot};
 
 use crate::branch::{mix_seed, view};
 use crate::{
-    AlignedLearnedPolicy, EpisodeConfig, EpisodeError, Explore3dPolicy, ExploreParams, SimIo,
-    ViewTarget, bfs_oracle, run_loop,
+    EpisodeConfig, EpisodeError, Explore3dPolicy, ExploreParams, SimIo, ViewTarget, bfs_oracle,
+    run_loop,
 };
 
 /// Parameters of an evaluation.
@@ -62,18 +62,12 @@ pub enum Method {
     Random,
     /// The paper's heuristic (W, N, N, E, E).
     Heuristic,
-    /// A learned policy; the name labels it in the results.
+    /// A learned policy ([`LearnedPolicy`], either state representation); the name
+    /// labels it in the results.
     Learned {
         /// Its name in the results (`"learned"`, `"learned_paper"`, ...).
         name: String,
         /// The model.
-        model: Arc<Model>,
-    },
-    /// A learned policy over the camera-aligned state ([`AlignedLearnedPolicy`]).
-    AlignedLearned {
-        /// Its name in the results.
-        name: String,
-        /// The model (trained on [`crate::aligned_state`]).
         model: Arc<Model>,
     },
     /// The 3D exploration heuristic ([`Explore3dPolicy`]).
@@ -88,7 +82,7 @@ impl Method {
         match self {
             Method::Random => "random",
             Method::Heuristic => "heuristic",
-            Method::Learned { name, .. } | Method::AlignedLearned { name, .. } => name,
+            Method::Learned { name, .. } => name,
             Method::Explore3d => "explore3d",
             Method::Oracle => "oracle",
         }
@@ -250,9 +244,6 @@ pub fn run_method(
         Method::Random => Box::new(RandomPolicy::new(start.seed)),
         Method::Heuristic => Box::new(HeuristicPolicy),
         Method::Learned { model, .. } => Box::new(LearnedPolicy::new(model.clone())),
-        Method::AlignedLearned { model, name } => {
-            Box::new(AlignedLearnedPolicy::new(model.clone(), name.clone()))
-        }
         Method::Explore3d => {
             let params = ExploreParams {
                 intrinsics: config.camera.intrinsics.scaled(64, 48),

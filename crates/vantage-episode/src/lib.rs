@@ -10,10 +10,9 @@
 //! data (the paper's Appendix A) stored as a [`Dataset`]; [`evaluate`] runs the
 //! paper's protocol for a list of [`Method`]s, including the [`bfs_oracle`] and the
 //! [`Explore3dPolicy`]; [`success_by_object_svg`] and [`success_vs_steps_svg`] plot it.
-//! [`aligned_state`] / [`AlignedLearnedPolicy`] are a camera-aligned variant of the
-//! paper's state.
+//! The camera-aligned variant of the paper's state is
+//! [`vantage_policy::aligned_state`].
 
-mod aligned;
 mod branch;
 mod config;
 mod datagen;
@@ -27,7 +26,6 @@ mod shapes;
 mod sim_io;
 mod stitch;
 
-pub use aligned::{AlignedLearnedPolicy, aligned_state};
 pub use config::{EpisodeConfig, LoopConfig, SceneConfig};
 pub use datagen::{DatagenError, DatagenParams, generate};
 pub use dataset::{

@@ -600,11 +600,8 @@ mod tests {
             let r = rng.random_range(0.0..half);
             let ctx = format!("seed {seed}: n {n}, half {half}, cell {cell}, r {r}");
             let mut got = Vec::new();
-            grid.for_each_pair_within(r, |i, j, d2| {
-                assert!(
-                    (d2 - (pts[i] - pts[j]).norm_squared()).abs() < 1e-9,
-                    "{ctx}"
-                );
+            grid.for_each_pair_within(r, |i, j, d| {
+                assert_eq!(*d, pts[j] - pts[i], "{ctx}");
                 got.push((i.min(j), i.max(j)));
             });
             got.sort_unstable();

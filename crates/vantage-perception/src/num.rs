@@ -8,11 +8,18 @@
 #[inline]
 pub(crate) fn floor_within(x: f32, limit: f32) -> Option<i32> {
     if x.abs() < limit {
-        let t = x as i32;
-        Some(if (t as f32) > x { t - 1 } else { t })
+        Some(floor_i32(x))
     } else {
         None
     }
+}
+
+/// `floor(x)` for `|x| < 2^31`, branch-free (a conversion, a compare and a subtract);
+/// saturates outside that range and gives 0 for NaN.
+#[inline]
+pub(crate) fn floor_i32(x: f32) -> i32 {
+    let t = x as i32;
+    t - i32::from((t as f32) > x)
 }
 
 #[cfg(test)]

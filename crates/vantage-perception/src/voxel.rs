@@ -11,7 +11,7 @@
 use vantage_core::{Cloud, Point};
 
 use crate::error::{PerceptionError, positive};
-use crate::num::floor_within;
+use crate::num::{floor_i32, floor_within};
 
 /// Bits of one axis' voxel index in a packed absolute key.
 const AXIS_BITS: u32 = 21;
@@ -62,14 +62,27 @@ impl Cell {
     }
 }
 
-/// Reusable buffers of the cell computation (kept by [`Fusion`] across inserts): an
-/// open-addressing table from packed voxel key to the cell's index in the output.
+/// Reusable buffers of the cell computation (kept by [`Fusion`] across inserts).
 #[derive(Debug, Clone, Default)]
 struct Scratch {
-    /// `(key, output cell index)` per slot; key [`EMPTY`] marks a free slot. Key and
-    /// index share a slot so a probe touches one cache line.
+    /// Sparse clouds: an open-addressing table, `(key, output cell index)` per slot;
+    /// key [`EMPTY`] marks a free slot. Key and index share a slot so a probe touches
+    /// one cache line.
     table: Vec<(u64, u32)>,
+    /// Compact clouds: the output cell index of every voxel of the cloud's bounding
+    /// box (x-major, so in key order), [`NO_CELL`] when empty.
+    dense: Vec<u32>,
+    /// The cells in first-seen order, before the dense path sorts them into `out`.
+    unsorted: Vec<Cell>,
 }
+
+/// An empty voxel of [`Scratch::dense`].
+const NO_CELL: u32 = u32::MAX;
+/// The dense path is taken when the bounding box has at most this many voxels per
+/// point (plus [`DENSE_MIN_VOXELS`]): its table then costs at most 16 bytes per point.
+const DENSE_VOXELS_PER_POINT: u128 = 4;
+/// Voxel budget of the dense path for small clouds.
+const DENSE_MIN_VOXELS: u128 = 1 << 16;
 
 /// A free table slot (valid keys use only 63 bits).
 const EMPTY: u64 = u64::MAX;
@@ -135,10 +148,15 @@ fn compute_cells(
         });
     }
     let inv = 1.0 / voxel;
+    if dense_cells(points, voxel, scratch, out) {
+        return Ok(());
+    }
     scratch.reset(points.len() / 16);
     let limit = AXIS_LIMIT as f32;
-    // Consecutive points (neighbouring pixels) usually share a voxel: remember the last.
-    let mut last: (u64, usize, [f32; 3]) = (EMPTY, 0, [0.0; 3]);
+    // Consecutive points (neighbouring pixels) usually share a voxel: runs of them are
+    // summed apart and their cell looked up once.
+    let mut last_key = EMPTY;
+    let mut run = Run::default();
     for (index, p) in points.iter().enumerate() {
         let mut f = [0i32; 3];
         for a in 0..3 {
@@ -154,13 +172,9 @@ fn compute_cells(
                 None => return Err(PerceptionError::NonFinitePoint { index }),
             };
         }
-        let key = f.iter().fold(0u64, |acc, &c| {
-            (acc << AXIS_BITS) | (i64::from(c) + AXIS_LIMIT) as u64
-        });
-        let (cell, corner) = if last.0 == key {
-            (last.1, last.2)
-        } else {
-            let corner = f.map(|c| c as f32 * voxel);
+        let key = pack(f);
+        if key != last_key {
+            run.flush(out);
             let (cell, inserted) = scratch.find_or_insert(key, out.len() as u32);
             if inserted {
                 out.push(Cell {
@@ -172,17 +186,160 @@ fn compute_cells(
                     scratch.grow(out);
                 }
             }
-            last = (key, cell as usize, corner);
-            (cell as usize, corner)
-        };
-        let c = &mut out[cell];
-        c.sum[0] += p.x - corner[0];
-        c.sum[1] += p.y - corner[1];
-        c.sum[2] += p.z - corner[2];
-        c.count += 1;
+            last_key = key;
+            run = Run::start(cell as usize, f, voxel);
+        }
+        run.add(p);
     }
+    run.flush(out);
     out.sort_unstable_by_key(|c| c.key);
     Ok(())
+}
+
+/// A run of consecutive input points in one voxel, summed in registers (not through
+/// memory, which would chain every addition to the previous store) and added to the
+/// voxel's cell when the run ends.
+#[derive(Debug, Default)]
+struct Run {
+    cell: usize,
+    corner: [f32; 3],
+    sum: [f32; 3],
+    count: u32,
+}
+
+impl Run {
+    /// An empty run of cell `cell`, voxel index `f`.
+    #[inline]
+    fn start(cell: usize, f: [i32; 3], voxel: f32) -> Run {
+        Run {
+            cell,
+            corner: f.map(|c| c as f32 * voxel),
+            sum: [0.0; 3],
+            count: 0,
+        }
+    }
+
+    #[inline]
+    fn add(&mut self, p: &Point) {
+        for a in 0..3 {
+            self.sum[a] += p[a] - self.corner[a];
+        }
+        self.count += 1;
+    }
+
+    /// Adds the run to its cell (nothing for an empty run).
+    #[inline]
+    fn flush(&self, cells: &mut [Cell]) {
+        if self.count > 0
+            && let Some(c) = cells.get_mut(self.cell)
+        {
+            c.absorb(&Cell {
+                key: c.key,
+                sum: self.sum,
+                count: self.count,
+            });
+        }
+    }
+}
+
+/// Per-axis bounds of the points and whether they are all finite, in one pass that
+/// vectorizes: four points (twelve coordinates) per step.
+fn bounds(points: &[Point]) -> ([f32; 3], [f32; 3], bool) {
+    let mut lo = [f32::INFINITY; 12];
+    let mut hi = [f32::NEG_INFINITY; 12];
+    // `x * 0` is NaN exactly for a NaN or infinite `x`, and NaN sticks in the sum.
+    let mut probe = [0.0f32; 12];
+    let mut lane = |k: usize, v: f32| {
+        lo[k] = if v < lo[k] { v } else { lo[k] };
+        hi[k] = if v > hi[k] { v } else { hi[k] };
+        probe[k] += v * 0.0;
+    };
+    let chunks = points.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..12 {
+            lane(k, c[k / 3][k % 3]);
+        }
+    }
+    for p in rest {
+        for a in 0..3 {
+            lane(a, p[a]);
+        }
+    }
+    let mut out_lo = [f32::INFINITY; 3];
+    let mut out_hi = [f32::NEG_INFINITY; 3];
+    for k in 0..12 {
+        out_lo[k % 3] = out_lo[k % 3].min(lo[k]);
+        out_hi[k % 3] = out_hi[k % 3].max(hi[k]);
+    }
+    (out_lo, out_hi, probe.iter().all(|v| !v.is_nan()))
+}
+
+/// The packed absolute key of voxel index `f` (each axis in `-AXIS_LIMIT..AXIS_LIMIT`).
+#[inline]
+fn pack(f: [i32; 3]) -> u64 {
+    f.iter().fold(0u64, |acc, &c| {
+        (acc << AXIS_BITS) | (i64::from(c) + AXIS_LIMIT) as u64
+    })
+}
+
+/// [`compute_cells`] through a flat table over the cloud's voxel bounding box (no
+/// hashing, no sort), for non-empty clouds of finite, in-range points whose box is at
+/// most a few voxels per point. Returns `false` (and leaves `out` empty) when that does
+/// not apply.
+fn dense_cells(points: &[Point], voxel: f32, scratch: &mut Scratch, out: &mut Vec<Cell>) -> bool {
+    let inv = 1.0 / voxel;
+    let (lo, hi, finite) = bounds(points);
+    let (lo, hi) = (lo.map(|v| v * inv), hi.map(|v| v * inv));
+    let limit = AXIS_LIMIT as f32;
+    if !finite || lo.iter().chain(&hi).any(|v| !(v.abs() < limit)) {
+        return false;
+    }
+    // `floor` and the multiplication are monotonic: every point's index is in here.
+    let first = lo.map(floor_i32);
+    let dims: [usize; 3] = std::array::from_fn(|a| (floor_i32(hi[a]) - first[a]) as usize + 1);
+    let volume = dims.iter().map(|&d| d as u128).product::<u128>();
+    if volume > DENSE_MIN_VOXELS + DENSE_VOXELS_PER_POINT * points.len() as u128 {
+        return false;
+    }
+    let dense = &mut scratch.dense;
+    dense.clear();
+    dense.resize(volume as usize, NO_CELL);
+    let cells = &mut scratch.unsorted;
+    cells.clear();
+    let mut last = usize::MAX;
+    let mut run = Run::default();
+    for p in points {
+        let f = [0, 1, 2].map(|a| floor_i32(p[a] * inv));
+        let d = ((f[0] - first[0]) as usize * dims[1] + (f[1] - first[1]) as usize) * dims[2]
+            + (f[2] - first[2]) as usize;
+        if d != last {
+            run.flush(cells);
+            let slot = &mut dense[d];
+            if *slot == NO_CELL {
+                *slot = cells.len() as u32;
+                cells.push(Cell {
+                    key: pack(f),
+                    sum: [0.0; 3],
+                    count: 0,
+                });
+            }
+            last = d;
+            run = Run::start(*slot as usize, f, voxel);
+        }
+        run.add(p);
+    }
+    run.flush(cells);
+    // The table is x-major like the keys: reading it in order sorts the cells.
+    out.clear();
+    out.reserve(cells.len());
+    out.extend(
+        dense
+            .iter()
+            .filter(|&&i| i != NO_CELL)
+            .map(|&i| cells[i as usize]),
+    );
+    true
 }
 
 /// The centroid of the points in every occupied voxel of edge `voxel` (metres).

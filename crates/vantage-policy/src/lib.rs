@@ -19,6 +19,7 @@
 //! (random policy, replacement steps, fold assignment) take explicit seeds or a
 //! caller's `rand_chacha::ChaCha8Rng`.
 
+mod aligned;
 mod label;
 mod lda;
 mod model;
@@ -28,6 +29,7 @@ mod softmax;
 mod spec;
 mod train;
 
+pub use aligned::{StateKind, aligned_state};
 pub use label::{DirectionOutcome, assign_label};
 pub use lda::Lda;
 pub use model::{

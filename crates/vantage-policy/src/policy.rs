@@ -7,6 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use vantage_core::{Cloud, Direction, Pose};
 
 use crate::STATE_LEN;
+use crate::aligned::{StateKind, aligned_state};
 use crate::model::Model;
 
 /// What a policy sees when it has to choose the next step.
@@ -154,23 +155,47 @@ impl Policy for HeuristicPolicy {
 /// The learned policy: the direction the trained classifier finds most likely.
 ///
 /// The model is shared (`Arc`), so many episodes can run in parallel on one model.
-/// Deciding does not allocate.
+/// A model trained on the paper's state decides from [`Decision::state`] and does
+/// not allocate. A model trained on the camera-aligned state
+/// ([`crate::aligned_state`], [`StateKind::Aligned`]) asks for the view's geometry
+/// ([`Policy::wants_geometry`]) and computes that state in [`Policy::observe`],
+/// taking the relative viewpoint from [`Decision::state`].
 #[derive(Debug, Clone)]
 pub struct LearnedPolicy {
     model: Arc<Model>,
+    kind: StateKind,
+    aligned: Option<[f32; STATE_LEN]>,
 }
 
 impl LearnedPolicy {
     /// A policy over `model`.
     pub fn new(model: impl Into<Arc<Model>>) -> Self {
+        let model = model.into();
+        let kind = StateKind::of(&model);
         Self {
-            model: model.into(),
+            model,
+            kind,
+            aligned: None,
         }
     }
 
     /// The model this policy decides with.
     pub fn model(&self) -> &Model {
         &self.model
+    }
+
+    /// The state the policy feeds its model: the aligned state of the last
+    /// observation (with the relative viewpoint of `ctx`) when the model wants it
+    /// and one was observed, else `ctx.state`.
+    fn state(&self, ctx: &Decision<'_>) -> [f32; STATE_LEN] {
+        match self.aligned {
+            Some(mut s) if self.kind == StateKind::Aligned => {
+                s[STATE_LEN - 2] = ctx.state[STATE_LEN - 2];
+                s[STATE_LEN - 1] = ctx.state[STATE_LEN - 1];
+                s
+            }
+            _ => *ctx.state,
+        }
     }
 }
 
@@ -179,14 +204,33 @@ impl Policy for LearnedPolicy {
         "learned"
     }
 
-    fn reset(&mut self, _seed: u64) {}
+    fn reset(&mut self, _seed: u64) {
+        self.aligned = None;
+    }
+
+    fn wants_geometry(&self) -> bool {
+        self.kind == StateKind::Aligned
+    }
+
+    fn observe(&mut self, view: &ViewGeometry<'_>) {
+        if self.kind == StateKind::Aligned {
+            self.aligned = Some(aligned_state(
+                view.object,
+                view.unexplored,
+                &view.camera,
+                (0.0, 0.0),
+            ));
+        }
+    }
 
     fn decide(&mut self, ctx: &Decision<'_>) -> Direction {
-        self.model.predict(ctx.state)
+        let state = self.state(ctx);
+        self.model.predict(&state)
     }
 
     fn rank(&mut self, ctx: &Decision<'_>) -> Option<[Direction; 8]> {
-        Some(self.model.rank(ctx.state))
+        let state = self.state(ctx);
+        Some(self.model.rank(&state))
     }
 }
 

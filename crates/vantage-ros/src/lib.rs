@@ -44,7 +44,7 @@ pub use args::{ArgsError, LogLevel, ParamOverride, Remap, RosArgs};
 pub use context::{DdsSettings, DiscoveryRange};
 pub use names::NameError;
 pub use node::{Logger, NodeHandle};
-pub use params::{NoParams, NodeParams, ParamsError, load_params};
+pub use params::{BadParam, NoParams, NodeParams, ParamsError, load_params, param_origin};
 pub use shutdown::{Signal, shutdown_signal};
 
 /// Re-export of the ros2-client version in use, so binaries need no direct dependency.

@@ -396,6 +396,97 @@ pub fn to_yaml(v: &ParameterValue) -> Value {
     }
 }
 
+/// A parameter whose value loads (known key, right type) but cannot work, as a node's
+/// start-up validation reports it; [`BadParam::locate`] adds which params file or `-p`
+/// set it, so the node stops with one line naming the file, the key and the problem.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{origin}: parameter {key:?} = {value}: {problem}")]
+pub struct BadParam {
+    /// `params file <path>`, `-p <arg>` or `default`.
+    pub origin: String,
+    /// Dotted key.
+    pub key: String,
+    /// The value, as text.
+    pub value: String,
+    /// What is wrong with it.
+    pub problem: String,
+}
+
+impl BadParam {
+    /// A bad value of `key` (origin not known yet: `default`).
+    pub fn new(
+        key: impl Into<String>,
+        value: impl std::fmt::Display,
+        problem: impl Into<String>,
+    ) -> Self {
+        Self {
+            origin: "default".into(),
+            key: key.into(),
+            value: value.to_string(),
+            problem: problem.into(),
+        }
+    }
+
+    /// Fills in [`BadParam::origin`]: the last `-p` or params file that sets the key
+    /// for node `node_name` (the base name, before `__node` remapping).
+    ///
+    /// ```
+    /// use vantage_ros::{BadParam, RosArgs};
+    /// let argv = ["--ros-args", "-p", "grasp.opening:=-1"];
+    /// let (_, args) = RosArgs::parse(argv.iter().map(|s| s.to_string())).unwrap();
+    /// let e = BadParam::new("grasp.opening", -1, "must be > 0").locate("grasp_synthesizer", &args);
+    /// assert_eq!(e.to_string(), "-p grasp.opening:=-1: parameter \"grasp.opening\" = -1: must be > 0");
+    /// ```
+    pub fn locate(mut self, node_name: &str, args: &RosArgs) -> Self {
+        self.origin = param_origin(node_name, args, &self.key);
+        self
+    }
+}
+
+/// Whether the parameter mapping `v` sets dotted `key` (nested or with dotted keys).
+fn sets_key(v: &Value, key: &str) -> bool {
+    let Value::Mapping(m) = v else { return false };
+    m.iter().any(|(k, v)| {
+        k.as_str().is_some_and(|k| {
+            k == key
+                || key
+                    .strip_prefix(k)
+                    .and_then(|rest| rest.strip_prefix('.'))
+                    .is_some_and(|rest| sets_key(v, rest))
+        })
+    })
+}
+
+/// Where the value of dotted `key` of node `node_name` comes from: `-p <arg>` or
+/// `params file <path>` (the last one that sets it, as loading applies them), else
+/// `default`. Files that do not read or parse are skipped (loading reports them).
+pub fn param_origin(node_name: &str, args: &RosArgs, key: &str) -> String {
+    let name = args.resolved_node_name(node_name);
+    let ns = args.resolved_namespace(node_name);
+    if let Some(p) = args.params.iter().rev().find(|p| {
+        p.node.as_deref().is_none_or(|n| n == name)
+            // `-p stitch:={voxel: -1}` sets every key below `stitch`.
+            && (p.name == key || key.starts_with(&format!("{}.", p.name)))
+    }) {
+        return format!("-p {}:={}", p.name, p.value);
+    }
+    for file in args.params_files.iter().rev() {
+        let Ok(text) = std::fs::read_to_string(file) else {
+            continue;
+        };
+        let Ok(doc) = serde_yaml::from_str::<Value>(&text) else {
+            continue;
+        };
+        let Ok(entries) = node_entries(&doc, file, &name, &ns) else {
+            continue;
+        };
+        if entries.iter().any(|e| sets_key(e, key)) {
+            return format!("params file {}", file.display());
+        }
+    }
+    "default".into()
+}
+
 /// `tree` with the dotted parameter `name` set to `value`, checked like a `-p` override
 /// and then against the typed struct: returns the new tree and typed parameters.
 pub(crate) fn with_parameter<T: NodeParams>(
@@ -575,5 +666,38 @@ mod tests {
             .is_err()
         );
         assert!(with_parameter::<P>(&tree, "nope", &ParameterValue::Integer(1)).is_err());
+    }
+
+    #[test]
+    fn bad_param_names_the_file_or_override_that_set_it() {
+        let a = write(
+            "origin_a.yaml",
+            "/**:\n  ros__parameters:\n    grasp.opening: 0.1\n",
+        );
+        let b = write(
+            "origin_b.yaml",
+            "n:\n  ros__parameters:\n    grasp:\n      opening: -0.1\n    seed: 2\n",
+        );
+        let both = args(&[a.clone(), b.clone()], &[]);
+        let e = BadParam::new("grasp.opening", -0.1, "must be > 0").locate("n", &both);
+        assert_eq!(e.origin, format!("params file {}", b.display()));
+        assert_eq!(
+            param_origin("n", &args(&[b.clone(), a.clone()], &[]), "grasp.opening"),
+            format!("params file {}", a.display())
+        );
+        assert_eq!(
+            param_origin("other", &both, "grasp.opening"),
+            format!("params file {}", a.display())
+        );
+        assert_eq!(param_origin("n", &both, "rate_hz"), "default");
+        let p = args(&[b], &["n:grasp:={opening: 0.0}", "other:seed:=5"]);
+        assert_eq!(
+            param_origin("n", &p, "grasp.opening"),
+            "-p grasp:={opening: 0.0}"
+        );
+        assert_eq!(
+            param_origin("n", &p, "seed"),
+            format!("params file {}", a.display()).replace("origin_a", "origin_b")
+        );
     }
 }

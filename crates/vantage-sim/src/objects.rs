@@ -256,16 +256,25 @@ pub fn object_mesh(spec: &str) -> Result<Mesh, ObjectSpecError> {
                 .parse::<f32>()
                 .ok()
                 .filter(|s| s.is_finite() && *s > 0.0)
-                .ok_or_else(|| ObjectSpecError::BadScale { spec: spec.to_string() })?;
+                .ok_or_else(|| ObjectSpecError::BadScale {
+                    spec: spec.to_string(),
+                })?;
             (path, scale)
         }
         None => (spec, 1.0),
     };
-    let is_mesh_file = [".obj", ".stl"].iter().any(|ext| path.to_ascii_lowercase().ends_with(ext));
+    let is_mesh_file = [".obj", ".stl"]
+        .iter()
+        .any(|ext| path.to_ascii_lowercase().ends_with(ext));
     if !is_mesh_file {
-        return Err(ObjectSpecError::Unknown { spec: spec.to_string() });
+        return Err(ObjectSpecError::Unknown {
+            spec: spec.to_string(),
+        });
     }
-    crate::mesh::load_mesh(path, scale).map_err(|source| ObjectSpecError::Mesh { path: path.to_string(), source })
+    crate::mesh::load_mesh(path, scale).map_err(|source| ObjectSpecError::Mesh {
+        path: path.to_string(),
+        source,
+    })
 }
 
 /// An object spec that names no object.

@@ -186,6 +186,8 @@ pub struct Robot {
     chain_limits: [JointLimits; DOF],
     /// Last actuated joint frame -> camera optical frame.
     tip: Isometry3<f64>,
+    /// Indices into `tree` of the joints from world to the camera optical frame.
+    camera_path: Vec<usize>,
     /// Per-finger travel (each finger joint value), m.
     finger_travel: f64,
     finger_max: f64,
@@ -380,6 +382,25 @@ impl Robot {
         } else {
             0.0
         };
+        // The camera's path through the tree, world first (the chain check above
+        // guarantees it reaches world).
+        let camera = links
+            .iter()
+            .position(|l| l == CAMERA_FRAME)
+            .unwrap_or(world);
+        let mut camera_path = Vec::new();
+        let mut link = camera;
+        while link != world {
+            let Some(j) = tree.iter().position(|t| t.child == link) else {
+                return Err(RobotError::ChainNotConnected {
+                    frame: CAMERA_FRAME.into(),
+                    reached: links[link].clone(),
+                });
+            };
+            camera_path.push(j);
+            link = tree[j].parent;
+        }
+        camera_path.reverse();
         Ok(Robot {
             links,
             tree,
@@ -387,6 +408,7 @@ impl Robot {
             chain_names,
             chain_limits,
             tip: acc,
+            camera_path,
             finger_travel: finger_max,
             finger_max,
         })
@@ -507,11 +529,19 @@ impl Robot {
     /// // At home the camera looks down at the table.
     /// assert!((cam.rotation * nalgebra::Vector3::z()).z < -0.99);
     /// ```
+    ///
+    /// Composed from the same per-joint transforms as [`Robot::frame_transforms`], world
+    /// first (`acc = acc * parent_from_child`), which is exactly how a TF listener
+    /// composes /tf: a stitcher that looks the camera up from /tf gets this pose to
+    /// the last bit, so an episode over DDS fuses exactly what the in-process one does.
     pub fn camera_pose(&self, joints: &[f64]) -> Result<Pose, RobotError> {
         self.check(joints)?;
-        let mut q = [0.0; DOF];
-        q.copy_from_slice(joints);
-        Ok(self.fk(&q))
+        let mut acc = Pose::identity();
+        for &j in &self.camera_path {
+            let joint = &self.tree[j];
+            acc *= joint.origin * self.joint_motion(joint, joints);
+        }
+        Ok(acc)
     }
 
     fn fk(&self, q: &[f64; DOF]) -> Isometry3<f64> {

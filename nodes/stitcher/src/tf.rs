@@ -277,7 +277,6 @@ mod tests {
                 .is_empty()
         );
         let mut rng = ChaCha8Rng::seed_from_u64(17);
-        let mut worst = 0.0f64;
         for i in 0..50 {
             let joints: Vec<f64> = robot
                 .joint_limits()
@@ -292,13 +291,11 @@ mod tests {
             let got = tf
                 .lookup("world", "camera_depth_optical_frame", stamp)
                 .unwrap();
+            // Bit-identical, not merely close: the DDS episode must fuse exactly the
+            // points the in-process one does.
             let want = robot.camera_pose(&joints).unwrap();
-            let err = (got.translation.vector - want.translation.vector).norm()
-                + got.rotation.angle_to(&want.rotation);
-            worst = worst.max(err);
-            assert!(err < 1e-12, "joints {joints:?}: error {err}");
+            assert_eq!(got, want, "seed 17, sample {i}, joints {joints:?}");
         }
-        println!("worst TF-vs-FK camera pose difference: {worst:e}");
     }
 
     #[test]

@@ -43,7 +43,8 @@ async fn measure(width: u32, height: u32, secs: f64) -> anyhow::Result<()> {
     nodes.spawn("camera_sim", &ros_args)?;
     nodes.wait_for_logs(" up", Duration::from_secs(30))?;
     let ctx = context(DOMAIN)?;
-    let mut node = NodeHandle::<NoParams>::with_context(&ctx, "cloud_delivery", &RosArgs::default())?;
+    let mut node =
+        NodeHandle::<NoParams>::with_context(&ctx, "cloud_delivery", &RosArgs::default())?;
     let sub = node.subscription::<PointCloud2>("/camera/depth/points", qos::sensor_data())?;
     // Discovery and the first sample.
     tokio::time::timeout(Duration::from_secs(30), sub.async_take())
@@ -55,7 +56,9 @@ async fn measure(width: u32, height: u32, secs: f64) -> anyhow::Result<()> {
     let mut bad_size = 0usize;
     while t0.elapsed().as_secs_f64() < secs {
         let left = Duration::from_secs_f64(secs).saturating_sub(t0.elapsed());
-        let Ok(r) = tokio::time::timeout(left, sub.async_take()).await else { break };
+        let Ok(r) = tokio::time::timeout(left, sub.async_take()).await else {
+            break;
+        };
         let (m, _) = r?;
         let now = Time::now().as_nanos();
         latencies.push((now - m.header.stamp.as_nanos()) as f64 / 1e6);
@@ -73,7 +76,11 @@ async fn measure(width: u32, height: u32, secs: f64) -> anyhow::Result<()> {
         percentile(&latencies, 0.5),
         percentile(&latencies, 0.99),
         latencies.last().copied().unwrap_or(f64::NAN),
-        if bad_size > 0 { format!(" ({bad_size} of the wrong size!)") } else { String::new() }
+        if bad_size > 0 {
+            format!(" ({bad_size} of the wrong size!)")
+        } else {
+            String::new()
+        }
     );
     Ok(())
 }
@@ -81,7 +88,9 @@ async fn measure(width: u32, height: u32, secs: f64) -> anyhow::Result<()> {
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() -> anyhow::Result<()> {
     let secs: f64 = match std::env::args().nth(1) {
-        Some(s) => s.parse().map_err(|e| anyhow::anyhow!("seconds {s:?}: {e}"))?,
+        Some(s) => s
+            .parse()
+            .map_err(|e| anyhow::anyhow!("seconds {s:?}: {e}"))?,
         None => 10.0,
     };
     for (w, h) in [(640, 480), (320, 240)] {
