@@ -148,3 +148,55 @@ def test_tf_tree_connects_the_camera_to_world_consistently_with_the_scene(camera
     assert np.isfinite(c).all(), "the camera looks at the object: the centre pixel hits"
     c_world = ih.apply(world_from_cam, c[None, :])[0]
     assert c_world[2] > 0.003 and np.linalg.norm(c_world - centre) <= OBJECT_REACH, (c_world, centre)
+
+
+STOCK_ECHO = r"""
+import json, os, sys, time
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from sensor_msgs.msg import PointCloud2
+import vantage_testlib as vtl
+seconds = float(sys.argv[1])
+rclpy.init(domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+node = rclpy.create_node("stock_echo")
+got = []
+node.create_subscription(PointCloud2, "/camera/depth/points", lambda m: got.append(len(m)), vtl.QOS_SENSOR, raw=True)
+ex = SingleThreadedExecutor(); ex.add_node(node)
+vtl.spin_until(ex, lambda: node.count_publishers("/camera/depth/points") > 0, 20.0, "the camera")
+vtl.spin_until(ex, lambda: got, 10.0, "a first cloud", raise_on_timeout=False)
+first = len(got)
+t0 = time.monotonic()
+while time.monotonic() - t0 < seconds:
+    ex.spin_once(timeout_sec=0.05)
+print(json.dumps({"first_window": first, "received": len(got) - first, "seconds": seconds}))
+"""
+
+
+def test_stock_fastdds_subscriber_receives_camera_clouds(start_nodes, ros_domain, tmp_path):
+    """A `ros2 topic echo /camera/depth/points` on a stock Fast DDS set-up (no XML
+    profile, OS default socket buffers): the 640x480 clouds at 5 Hz must mostly arrive.
+    Runs the subscriber in a subprocess: the profile of this process (see
+    interop_helpers.LARGE_DATA_PROFILE) cannot be undone once Fast DDS is loaded."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    rate, seconds = 5.0, 6.0
+    nodes = start_nodes(["camera_sim"], params_overrides={"camera_sim": {"publish_rate_hz": rate}})
+    script = tmp_path / "stock_echo.py"
+    script.write_text(STOCK_ECHO)
+    env = {k: v for k, v in os.environ.items() if k not in ih.PROFILE_VARS}
+    out = subprocess.run(
+        [sys.executable, str(script), str(seconds)], env=env, capture_output=True, text=True, timeout=60
+    )
+    nodes.assert_alive()
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    offered = rate * seconds
+    assert res["received"] >= 0.5 * offered, (
+        f"a stock Fast DDS subscriber received {res['received']} of ~{offered:.0f} 640x480 clouds "
+        f"(4.9 MB, best effort) in {seconds} s; with a 4 MB UDP receive buffer every one arrives. "
+        "The RustDDS publisher reaches Fast DDS over UDP only, and a 4.9 MB burst of fragments "
+        "overflows the OS default socket buffer (net.core.rmem_default)"
+    )

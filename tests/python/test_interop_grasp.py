@@ -20,7 +20,7 @@ import vantage_testlib as vtl
 BOX = (0.05, 0.05, 0.12)
 BOX_XY = (0.03, -0.02)
 BOX_YAW = 0.4
-OPENING = 0.08  # grasp.opening default (the gripper's maximum opening)
+OPENING = ih.OPENING
 QUALITY = "grasp.quality_threshold"
 BAD_REQUEST_DEADLINE = 2.5  # seconds: "a couple of seconds", not a hang
 
@@ -35,51 +35,6 @@ def _box_request(**kw) -> SynthesizeGrasp.Request:
     for k, v in kw.items():
         setattr(req, k, v)
     return req
-
-
-def check_grasp_on_box(grasp, box, centre_xy, yaw, threshold: float, tol: float = 0.004) -> str:
-    """Assert the grasp is an antipodal grasp of the box standing on the table at
-    centre_xy (yawed): contacts on two opposite side faces, TCP inside the footprint
-    between them, width = the box's extent along the closing axis, within the opening,
-    quality >= threshold. Returns a description for messages."""
-    pts = np.array(
-        [
-            [grasp.contact_a.x, grasp.contact_a.y, grasp.contact_a.z],
-            [grasp.contact_b.x, grasp.contact_b.y, grasp.contact_b.z],
-            [grasp.pose.pose.position.x, grasp.pose.pose.position.y, grasp.pose.pose.position.z],
-        ]
-    )
-    local = ih.world_box_footprint(pts, centre_xy, yaw)
-    a, b, tcp = local
-    half = np.array([box[0] / 2, box[1] / 2])
-    desc = (
-        f"contacts (box frame) {a.round(4)} {b.round(4)}, tcp {tcp.round(4)}, width {grasp.width:.4f}, "
-        f"quality {grasp.quality:.2f}, frame {grasp.pose.header.frame_id!r}"
-    )
-    assert grasp.pose.header.frame_id == "world", desc
-    # Opposite side faces: along one horizontal box axis the contacts sit at -h and +h.
-    axis = int(np.argmax(np.abs(a[:2] - b[:2])))
-    assert abs(abs(a[axis]) - half[axis]) < tol and abs(abs(b[axis]) - half[axis]) < tol, desc
-    assert np.sign(a[axis]) == -np.sign(b[axis]), desc
-    other = 1 - axis
-    for c in (a, b):
-        assert abs(c[other]) <= half[other] + tol and -tol <= c[2] <= box[2] + tol, f"contact off the face: {desc}"
-    assert (np.abs(tcp[:2]) <= half + tol).all() and 0.0 <= tcp[2] <= box[2] + tol, f"TCP outside the box: {desc}"
-    assert np.allclose(tcp, (a + b) / 2, atol=1e-3), f"TCP is midway between the contacts: {desc}"
-    assert abs(grasp.width - np.linalg.norm(pts[0] - pts[1])) < 1e-4, desc
-    assert abs(grasp.width - 2 * half[axis]) < 2 * tol, desc
-    assert 0.0 < grasp.width <= OPENING, desc
-    assert threshold <= grasp.quality <= 180.0, desc
-    q = grasp.pose.pose.orientation
-    r = ih.quat_to_mat(q.x, q.y, q.z, q.w)
-    approach = np.array([grasp.approach.x, grasp.approach.y, grasp.approach.z])
-    assert np.allclose(r[:, 2], approach, atol=1e-3), f"approach is the pose's z axis: {desc}"
-    closing = (pts[1] - pts[0]) / grasp.width
-    assert abs(np.dot(r[:, 1], closing)) > 0.999, f"the pose's y is the closing axis: {desc}"
-    for n, c in ((grasp.normal_a, a), (grasp.normal_b, b)):
-        n_local = ih.world_box_footprint(np.array([[n.x, n.y, n.z]]), (0.0, 0.0), yaw)[0]
-        assert np.sign(n_local[axis]) == np.sign(c[axis]) and abs(n_local[axis]) > 0.9, f"normals point out: {desc}"
-    return desc
 
 
 @pytest.fixture
@@ -115,7 +70,7 @@ def test_synthesize_grasp_on_a_python_box(synthesizer, rclpy_node, rclpy_executo
     nodes.assert_alive()
     assert resp.success, f"no grasp on a 5x5x12 cm box: {resp.reason!r} (quality {resp.grasp.quality:.1f})"
     assert resp.reason == ""
-    desc = check_grasp_on_box(resp.grasp, BOX, BOX_XY, BOX_YAW, threshold)
+    desc = ih.check_grasp_on_box(resp.grasp, BOX, BOX_XY, BOX_YAW, threshold)
     print(f"grasp in {took:.2f} s: {desc}")
 
     # The request's quality_threshold overrides the parameter for that call only.

@@ -80,7 +80,7 @@ struct Scratch {
 const NO_CELL: u32 = u32::MAX;
 /// The dense path is taken when the bounding box has at most this many voxels per
 /// point (plus [`DENSE_MIN_VOXELS`]): its table then costs at most 16 bytes per point.
-const DENSE_VOXELS_PER_POINT: u128 = 4;
+const DENSE_VOXELS_PER_POINT: u128 = 1;
 /// Voxel budget of the dense path for small clouds.
 const DENSE_MIN_VOXELS: u128 = 1 << 16;
 
@@ -292,7 +292,8 @@ fn dense_cells(points: &[Point], voxel: f32, scratch: &mut Scratch, out: &mut Ve
     let (lo, hi, finite) = bounds(points);
     let (lo, hi) = (lo.map(|v| v * inv), hi.map(|v| v * inv));
     let limit = AXIS_LIMIT as f32;
-    if !finite || lo.iter().chain(&hi).any(|v| !(v.abs() < limit)) {
+    // With every point finite, the scaled bounds are not NaN (at worst infinite).
+    if !finite || lo.iter().chain(&hi).any(|v| v.abs() >= limit) {
         return false;
     }
     // `floor` and the multiplication are monotonic: every point's index is in here.

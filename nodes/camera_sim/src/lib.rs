@@ -19,8 +19,9 @@ use vantage_msgs::std_msgs::{Header, StringMsg};
 use vantage_msgs::tf2_msgs::TFMessage;
 use vantage_msgs::vantage_msgs::{ResetSceneRequest, ResetSceneResponse, ViewsphereStep};
 use vantage_msgs::{CloudError, encode_xyz};
+use vantage_ros::BadParam;
 use vantage_sim::robot::{CAMERA_FRAME, DEFAULT_URDF};
-use vantage_sim::{DepthCamera, Mesh, Robot, Viewpoint, Viewsphere, reach};
+use vantage_sim::{CameraError, DepthCamera, Mesh, Robot, Viewpoint, Viewsphere, reach};
 
 /// The grasp settings the scene sampler needs (the object is placed so that it fits
 /// the gripper opening).
@@ -77,6 +78,89 @@ impl Default for CameraSimParams {
     }
 }
 
+impl CameraSimParams {
+    /// Checks every value the node uses at start-up (not the URDF file: [`CameraSim::new`]
+    /// loads it), naming the first bad key.
+    ///
+    /// ```
+    /// use camera_sim::CameraSimParams;
+    /// let mut p = CameraSimParams::default();
+    /// assert!(p.validate().is_ok());
+    /// p.grasp.opening = -0.08;
+    /// assert_eq!(p.validate().unwrap_err().key, "grasp.opening");
+    /// ```
+    pub fn validate(&self) -> Result<(), BadParam> {
+        if self.world_frame.trim_start_matches('/').is_empty() {
+            return Err(BadParam::new(
+                "world_frame",
+                format!("{:?}", self.world_frame),
+                "must name a frame",
+            ));
+        }
+        let rate = self.publish_rate_hz;
+        if !(rate.is_finite() && rate >= 0.0) {
+            return Err(BadParam::new(
+                "publish_rate_hz",
+                rate,
+                "must be finite and >= 0",
+            ));
+        }
+        let s = &self.scene;
+        let checks = [
+            (
+                "scene.radius",
+                s.radius,
+                s.radius > 0.0,
+                "must be finite and > 0",
+            ),
+            (
+                "scene.max_polar_deg",
+                s.max_polar_deg,
+                s.max_polar_deg > 0.0 && s.max_polar_deg <= 90.0,
+                "must be in (0, 90] degrees",
+            ),
+            (
+                "scene.standing_probability",
+                s.standing_probability,
+                (0.0..=1.0).contains(&s.standing_probability),
+                "must be in [0, 1]",
+            ),
+            (
+                "scene.xy_range",
+                s.xy_range,
+                s.xy_range >= 0.0,
+                "must be finite and >= 0",
+            ),
+            (
+                "grasp.opening",
+                f64::from(self.grasp.opening),
+                self.grasp.opening > 0.0,
+                "must be finite and > 0",
+            ),
+        ];
+        for (key, value, ok, problem) in checks {
+            if !(value.is_finite() && ok) {
+                return Err(BadParam::new(key, value, problem));
+            }
+        }
+        let c = &self.camera;
+        c.validate().map_err(|e| {
+            let problem = e.to_string();
+            match e {
+                CameraError::Intrinsics(_) => {
+                    BadParam::new("camera.intrinsics", format!("{:?}", c.intrinsics), problem)
+                }
+                CameraError::BadRange { min_range, .. } => {
+                    BadParam::new("camera.min_range", min_range, problem)
+                }
+                CameraError::BadNoise { noise_std } => {
+                    BadParam::new("camera.noise_std", noise_std, problem)
+                }
+            }
+        })
+    }
+}
+
 /// What the camera node could not do.
 #[derive(Debug, thiserror::Error)]
 pub enum CameraSimError {
@@ -88,14 +172,9 @@ pub enum CameraSimError {
         /// What is wrong.
         message: String,
     },
-    /// A parameter value that cannot work.
-    #[error("parameter {key}: {message}")]
-    BadParam {
-        /// Dotted key.
-        key: &'static str,
-        /// What is wrong.
-        message: String,
-    },
+    /// A parameter value that cannot work ([`CameraSimParams::validate`]).
+    #[error(transparent)]
+    Param(#[from] BadParam),
     /// A step arrived before any scene was set up.
     #[error("no scene: call /camera_sim/reset_scene first")]
     NoScene,
@@ -192,19 +271,7 @@ impl CameraSim {
                 text,
             )
         };
-        params
-            .camera
-            .validate()
-            .map_err(|e| CameraSimError::BadParam {
-                key: "camera",
-                message: e.to_string(),
-            })?;
-        if !(params.publish_rate_hz.is_finite() && params.publish_rate_hz >= 0.0) {
-            return Err(CameraSimError::BadParam {
-                key: "publish_rate_hz",
-                message: format!("{} must be finite and >= 0", params.publish_rate_hz),
-            });
-        }
+        params.validate()?;
         let config = EpisodeConfig {
             scene: params.scene.clone(),
             camera: params.camera,

@@ -4,15 +4,14 @@
 use std::process::ExitCode;
 use std::time::Duration;
 
-use anyhow::Context as _;
-use camera_sim::{CameraSim, CameraSimParams, ViewMessages};
+use camera_sim::{CameraSim, CameraSimError, CameraSimParams, ViewMessages};
 use vantage_msgs::builtin_interfaces::Time;
 use vantage_msgs::sensor_msgs::{JointState, PointCloud2};
 use vantage_msgs::std_msgs::StringMsg;
 use vantage_msgs::tf2_msgs::TFMessage;
 use vantage_msgs::vantage_msgs::{ResetScene, ResetSceneRequest, ViewsphereStep};
 use vantage_ros::ros2_client::Publisher;
-use vantage_ros::{Logger, NodeHandle, RosArgs, qos, shutdown_signal};
+use vantage_ros::{BadParam, Logger, NodeHandle, RosArgs, qos, shutdown_signal};
 
 struct Outputs {
     joint_states: Publisher<JointState>,
@@ -53,7 +52,13 @@ async fn run() -> anyhow::Result<()> {
     let mut node = NodeHandle::<CameraSimParams>::new("camera_sim", &args)?;
     let log = node.logger();
     let params = node.params();
-    let mut sim = CameraSim::new(params.clone()).context("camera_sim parameters")?;
+    let mut sim = CameraSim::new(params.clone()).map_err(|e| match e {
+        CameraSimError::Param(p) => anyhow::Error::from(p.locate("camera_sim", &args)),
+        CameraSimError::Urdf { path, message } => anyhow::Error::from(
+            BadParam::new("urdf", format!("{path:?}"), message).locate("camera_sim", &args),
+        ),
+        other => anyhow::Error::from(other).context("camera_sim parameters"),
+    })?;
 
     let description = node.publisher::<StringMsg>("/robot_description", qos::transient_local())?;
     let tf_static = node.publisher::<TFMessage>("/tf_static", qos::tf_static())?;

@@ -8,7 +8,9 @@
 use nalgebra::{Isometry3, Translation3, Vector3};
 use serde::{Deserialize, Serialize};
 use vantage_core::{Cloud, Pose};
-use vantage_grasp::{Grasp, GraspParams, GripperGeometry, synthesize};
+use vantage_grasp::{
+    Grasp, GraspParams, GripperGeometry, ParamsError as GraspParamsError, synthesize,
+};
 use vantage_msgs::builtin_interfaces::{Duration, Time};
 use vantage_msgs::geometry_msgs::{Point, PoseStamped, Vector3 as MsgVector3};
 use vantage_msgs::sensor_msgs::PointCloud2;
@@ -18,6 +20,7 @@ use vantage_msgs::vantage_msgs::{
 };
 use vantage_msgs::visualization_msgs::{Marker, MarkerArray};
 use vantage_msgs::{DecodeOptions, decode_xyz};
+use vantage_ros::BadParam;
 
 /// Parameters of `/grasp_synthesizer`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -38,6 +41,45 @@ impl Default for GraspSynthesizerParams {
             max_points: 4_000_000,
             grasp: GraspParams::default(),
         }
+    }
+}
+
+impl GraspSynthesizerParams {
+    /// Checks every value the node uses at start-up, naming the first bad key.
+    ///
+    /// ```
+    /// use grasp_synthesizer::GraspSynthesizerParams;
+    /// let mut p = GraspSynthesizerParams::default();
+    /// assert!(p.validate().is_ok());
+    /// p.grasp.opening = 0.0;
+    /// assert_eq!(p.validate().unwrap_err().key, "grasp.opening");
+    /// ```
+    pub fn validate(&self) -> Result<(), BadParam> {
+        if self.world_frame.trim_start_matches('/').is_empty() {
+            return Err(BadParam::new(
+                "world_frame",
+                format!("{:?}", self.world_frame),
+                "must name a frame",
+            ));
+        }
+        if self.max_points == 0 {
+            return Err(BadParam::new("max_points", 0, "must be at least 1"));
+        }
+        self.grasp.validate().map_err(|e| {
+            let problem = e.to_string();
+            match e {
+                GraspParamsError::NotPositive { name, value }
+                | GraspParamsError::OutOfRange { name, value, .. } => {
+                    BadParam::new(format!("grasp.{name}"), value, problem)
+                }
+                GraspParamsError::CountTooSmall { name, value, .. } => {
+                    BadParam::new(format!("grasp.{name}"), value, problem)
+                }
+                GraspParamsError::EmptyWidthRange { min_width, .. } => {
+                    BadParam::new("grasp.min_width", min_width, problem)
+                }
+            }
+        })
     }
 }
 

@@ -27,9 +27,8 @@ async fn run() -> anyhow::Result<()> {
     let log = node.logger();
     let params = node.params();
     params
-        .grasp
         .validate()
-        .map_err(|e| anyhow::anyhow!("grasp_synthesizer parameter grasp: {e}"))?;
+        .map_err(|e| e.locate("grasp_synthesizer", &args))?;
     let mut service = GraspService::new(params);
     let object =
         node.subscription::<PointCloud2>("/stitcher/object_points", qos::reliable_keep_last(1))?;

@@ -20,6 +20,7 @@ use vantage_msgs::sensor_msgs::PointCloud2;
 use vantage_msgs::std_msgs::Header;
 use vantage_msgs::tf2_msgs::TFMessage;
 use vantage_msgs::{CloudError, DecodeOptions, decode_xyz, encode_cloud};
+use vantage_ros::BadParam;
 
 use crate::tf::{TfBuffer, TfError};
 
@@ -51,12 +52,108 @@ impl Default for StitcherParams {
     }
 }
 
+/// `Err` naming `key` unless `value` is finite and > 0.
+fn positive(key: &str, value: f64) -> Result<(), BadParam> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(BadParam::new(key, value, "must be finite and > 0"))
+    }
+}
+
+/// `Err` naming `key` unless `value` is finite and >= 0.
+fn non_negative(key: &str, value: f64) -> Result<(), BadParam> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(BadParam::new(key, value, "must be finite and >= 0"))
+    }
+}
+
+impl StitcherParams {
+    /// Checks every value the node uses at start-up, naming the first bad key.
+    ///
+    /// ```
+    /// use stitcher::StitcherParams;
+    /// let mut p = StitcherParams::default();
+    /// assert!(p.validate().is_ok());
+    /// p.stitch.voxel = -0.01;
+    /// assert_eq!(p.validate().unwrap_err().key, "stitch.voxel");
+    /// ```
+    pub fn validate(&self) -> Result<(), BadParam> {
+        for (key, frame) in [
+            ("world_frame", &self.world_frame),
+            ("camera_frame", &self.camera_frame),
+        ] {
+            if frame.trim_start_matches('/').is_empty() {
+                return Err(BadParam::new(
+                    key,
+                    format!("{frame:?}"),
+                    "must name a frame",
+                ));
+            }
+        }
+        if self.max_points == 0 {
+            return Err(BadParam::new("max_points", 0, "must be at least 1"));
+        }
+        non_negative("tf_wait_s", self.tf_wait_s)?;
+        let s = &self.stitch;
+        positive("stitch.voxel", f64::from(s.voxel))?;
+        let t = &s.table;
+        if t.ransac.iterations == 0 {
+            return Err(BadParam::new(
+                "stitch.table.ransac.iterations",
+                0,
+                "must be at least 1",
+            ));
+        }
+        positive("stitch.table.ransac.distance", f64::from(t.ransac.distance))?;
+        if let Some(p) = t.ransac.probability
+            && !(p > 0.0 && p < 1.0)
+        {
+            return Err(BadParam::new(
+                "stitch.table.ransac.probability",
+                p,
+                "must be in (0, 1)",
+            ));
+        }
+        let tilt = f64::from(t.max_tilt);
+        if !(tilt.is_finite() && (0.0..=std::f64::consts::FRAC_PI_2).contains(&tilt)) {
+            return Err(BadParam::new(
+                "stitch.table.max_tilt",
+                tilt,
+                "must be in [0, pi/2] radians",
+            ));
+        }
+        non_negative("stitch.table.margin", f64::from(t.margin))?;
+        if let Some(roi) = t.roi {
+            positive("stitch.table.roi.radius", f64::from(roi.radius))?;
+        }
+        let u = &s.unexplored;
+        positive("stitch.unexplored.spacing", f64::from(u.spacing))?;
+        positive("stitch.unexplored.scale", f64::from(u.scale))?;
+        non_negative("stitch.unexplored.margin", f64::from(u.margin))?;
+        positive("stitch.unexplored.bin", f64::from(u.bin))?;
+        if !u.min_height.is_finite() {
+            return Err(BadParam::new(
+                "stitch.unexplored.min_height",
+                u.min_height,
+                "must be finite",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Why a cloud was not fused. The node logs it and keeps running.
 #[derive(Debug, thiserror::Error)]
 pub enum StitcherError {
     /// The stitch parameters are unusable.
     #[error("stitch parameters: {0}")]
     Config(String),
+    /// A parameter value that cannot work ([`StitcherParams::validate`]).
+    #[error(transparent)]
+    Param(#[from] BadParam),
     /// The cloud is in another frame than `camera_frame`.
     #[error("cloud at {stamp} in frame {frame:?} rejected: only {expected:?} is accepted")]
     WrongFrame {
@@ -162,12 +259,7 @@ impl StitcherNode {
     /// assert_eq!(node.views(), 0);
     /// ```
     pub fn new(params: StitcherParams) -> Result<Self, StitcherError> {
-        if !(params.tf_wait_s.is_finite() && params.tf_wait_s >= 0.0) {
-            return Err(StitcherError::Config(format!(
-                "tf_wait_s = {} must be finite and >= 0",
-                params.tf_wait_s
-            )));
-        }
+        params.validate()?;
         let stitcher = Stitcher::new(params.stitch.clone())
             .map_err(|e| StitcherError::Config(e.to_string()))?;
         Ok(Self {

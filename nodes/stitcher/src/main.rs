@@ -67,7 +67,9 @@ async fn run() -> anyhow::Result<()> {
     let (_rest, args) = RosArgs::from_env()?;
     let mut node = NodeHandle::<StitcherParams>::new("stitcher", &args)?;
     let log = node.logger();
-    let mut stitcher = StitcherNode::new(node.params()).context("stitcher parameters")?;
+    let params = node.params();
+    params.validate().map_err(|e| e.locate("stitcher", &args))?;
+    let mut stitcher = StitcherNode::new(params).context("stitcher parameters")?;
     let clouds = node.subscription::<PointCloud2>("/camera/depth/points", qos::sensor_data())?;
     let tf = node.subscription::<TFMessage>("/tf", qos::default())?;
     let tf_static = node.subscription::<TFMessage>("/tf_static", qos::tf_static())?;

@@ -27,6 +27,7 @@ use vantage_msgs::vantage_msgs::{
 };
 use vantage_msgs::{DecodedCloud, convert::unit_quaternion};
 use vantage_policy::{Policy, PolicyError, PolicySpec};
+use vantage_ros::BadParam;
 use vantage_sim::{Robot, Viewpoint, Viewsphere, reach};
 
 /// The viewsphere settings; must match `/camera_sim`'s `scene` section.
@@ -101,13 +102,83 @@ impl PolicyParams {
         PolicySpec::parse(spec, Some(Path::new(&self.model)))?.build(seed)
     }
 
-    /// The arm for the workspace checks.
-    pub fn robot(&self) -> Result<Robot, String> {
+    /// The arm for the workspace checks; a URDF that does not load is a bad `urdf`.
+    pub fn robot(&self) -> Result<Robot, BadParam> {
         if self.urdf.is_empty() {
             Ok(Robot::default_arm())
         } else {
-            Robot::from_urdf_file(&self.urdf).map_err(|e| format!("urdf {:?}: {e}", self.urdf))
+            Robot::from_urdf_file(&self.urdf)
+                .map_err(|e| BadParam::new("urdf", format!("{:?}", self.urdf), e.to_string()))
         }
+    }
+
+    /// Checks every number the node uses at start-up, naming the first bad key (the
+    /// URDF and the policy are checked by [`PolicyParams::robot`] and
+    /// [`PolicyParams::build_policy`]).
+    ///
+    /// ```
+    /// use viewpoint_policy::PolicyParams;
+    /// let mut p = PolicyParams::default();
+    /// assert!(p.validate().is_ok());
+    /// for bad in [0.0, 180.0, -20.0, f64::NAN] {
+    ///     p.episode.step_deg = bad;
+    ///     assert_eq!(p.validate().unwrap_err().key, "episode.step_deg");
+    /// }
+    /// ```
+    pub fn validate(&self) -> Result<(), BadParam> {
+        if self.world_frame.trim_start_matches('/').is_empty() {
+            return Err(BadParam::new(
+                "world_frame",
+                format!("{:?}", self.world_frame),
+                "must name a frame",
+            ));
+        }
+        let step = self.episode.step_deg;
+        let checks = [
+            (
+                "episode.step_deg",
+                step,
+                step > 0.0 && step < 180.0,
+                "must be in (0, 180) degrees, exclusive",
+            ),
+            (
+                "scene.radius",
+                self.scene.radius,
+                self.scene.radius > 0.0,
+                "must be finite and > 0",
+            ),
+            (
+                "scene.max_polar_deg",
+                self.scene.max_polar_deg,
+                self.scene.max_polar_deg > 0.0 && self.scene.max_polar_deg <= 90.0,
+                "must be in (0, 90] degrees",
+            ),
+            (
+                "observe_timeout_s",
+                self.observe_timeout_s,
+                self.observe_timeout_s > 0.0,
+                "must be finite and > 0",
+            ),
+            (
+                "synthesize_timeout_s",
+                self.synthesize_timeout_s,
+                self.synthesize_timeout_s > 0.0,
+                "must be finite and > 0",
+            ),
+            (
+                "service_timeout_s",
+                self.service_timeout_s,
+                self.service_timeout_s > 0.0,
+                "must be finite and > 0",
+            ),
+        ];
+        for (key, value, ok, problem) in checks {
+            // Timeouts beyond a year do not fit a Duration on every platform.
+            if !(value.is_finite() && ok && value < 3.2e7) {
+                return Err(BadParam::new(key, value, problem));
+            }
+        }
+        Ok(())
     }
 
     fn secs(s: f64) -> Duration {

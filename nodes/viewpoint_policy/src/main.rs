@@ -17,7 +17,7 @@ use vantage_msgs::vantage_msgs::{
     SynthesizeGrasp, SynthesizeGraspRequest, SynthesizeGraspResponse, ViewsphereStep,
 };
 use vantage_ros::ros2_client::{Client, Publisher};
-use vantage_ros::{NodeHandle, RosArgs, qos, shutdown_signal};
+use vantage_ros::{BadParam, NodeHandle, RosArgs, qos, shutdown_signal};
 use viewpoint_policy::{EpisodeSpec, Link, PolicyParams, failure, run_episode};
 
 type Node = NodeHandle<PolicyParams>;
@@ -135,14 +135,16 @@ async fn run() -> anyhow::Result<()> {
     let mut node = Node::new("viewpoint_policy", &args)?;
     let log = node.logger();
     let params = node.params();
-    let robot = Arc::new(
-        params
-            .robot()
-            .map_err(|e| anyhow::anyhow!("viewpoint_policy parameter {e}"))?,
-    );
+    let located = |e: BadParam| e.locate("viewpoint_policy", &args);
+    params.validate().map_err(located)?;
+    let robot = Arc::new(params.robot().map_err(located)?);
     // A bad default policy is a start-up error, not a surprise at the first episode.
     params.build_policy("", 0).map_err(|e| {
-        anyhow::anyhow!("viewpoint_policy parameter policy {:?}: {e}", params.policy)
+        located(BadParam::new(
+            "policy",
+            format!("{:?}", params.policy),
+            e.to_string(),
+        ))
     })?;
     let views = [
         subscribe(&mut node, "/stitcher/object_points")?,
