@@ -121,6 +121,58 @@ impl Nodes {
         }
     }
 
+    /// SIGKILLs node `name` (no clean shutdown, as a crash) and waits for it; its log
+    /// is kept as `<name>.killed.log` and returned, so a restarted node logs afresh.
+    pub fn kill(&mut self, name: &str) -> anyhow::Result<String> {
+        let i = self
+            .children
+            .iter()
+            .position(|(n, _)| n == name)
+            .ok_or_else(|| anyhow::anyhow!("no node {name} running"))?;
+        let (_, mut child) = self.children.remove(i);
+        child.kill()?;
+        child.wait()?;
+        let killed = self.log_dir.join(format!("{name}.killed.log"));
+        std::fs::rename(self.log_path(name), &killed)?;
+        Ok(std::fs::read_to_string(killed)?)
+    }
+
+    /// The process id of node `name`, if it runs.
+    pub fn pid(&self, name: &str) -> Option<u32> {
+        self.children
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, c)| c.id())
+    }
+
+    /// Waits until node `name`'s log has `needle`; errors (with the log) on timeout or
+    /// if the node exits.
+    pub fn wait_for_log(
+        &mut self,
+        name: &str,
+        needle: &str,
+        timeout: Duration,
+    ) -> anyhow::Result<()> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if self.log(name).contains(needle) {
+                return Ok(());
+            }
+            if let Some((_, child)) = self.children.iter_mut().find(|(n, _)| n == name)
+                && let Some(status) = child.try_wait()?
+            {
+                anyhow::bail!("{name} exited with {status}; its log:\n{}", self.log(name));
+            }
+            if Instant::now() > deadline {
+                anyhow::bail!(
+                    "{name} did not log {needle:?} within {timeout:?}; its log:\n{}",
+                    self.log(name)
+                );
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+
     /// Whether every child is still running.
     pub fn all_running(&mut self) -> bool {
         self.children

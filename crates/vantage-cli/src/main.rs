@@ -11,9 +11,10 @@ mod commands;
 
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::process::ExitCode;
 use std::sync::Arc;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use vantage_core::write_ply;
 use vantage_episode::{EpisodeConfig, EpisodeTrace, Observation, SimIo, run_loop};
@@ -82,7 +83,21 @@ fn load_robot(urdf: Option<&Path>) -> Result<Arc<Robot>> {
     Ok(Arc::new(robot))
 }
 
-fn main() -> Result<()> {
+/// Exit status: 0 on success, 1 when an episode ends without a good grasp (the
+/// trace says why), 2 on an error (bad arguments, files, parameters).
+fn main() -> ExitCode {
+    match run() {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Runs the command; `Ok(false)` is an episode without a good grasp.
+fn run() -> Result<bool> {
     let cli = Cli::parse();
     let robot = load_robot(cli.urdf.as_deref())?;
     let config = EpisodeConfig::default();
@@ -130,15 +145,13 @@ fn main() -> Result<()> {
             if let Some(dir) = save {
                 save_episode(&dir, &trace, io.last_observation())?;
             }
-            if !trace.success {
-                bail!("no good grasp: {}", trace.reason);
-            }
+            return Ok(trace.success);
         }
         Command::Datagen(args) => commands::datagen(args, &robot, &config)?,
         Command::Train(args) => commands::train(args)?,
         Command::Evaluate(args) => commands::evaluate(args, &robot, &config)?,
     }
-    Ok(())
+    Ok(true)
 }
 
 fn print_trace(trace: &EpisodeTrace) {

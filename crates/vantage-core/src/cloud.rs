@@ -31,7 +31,10 @@ impl Cloud {
     /// ```
     pub fn from_points_lossy(points: impl IntoIterator<Item = Point>) -> Self {
         Self {
-            points: points.into_iter().filter(|p| p.iter().all(|c| c.is_finite())).collect(),
+            points: points
+                .into_iter()
+                .filter(|p| p.iter().all(|c| c.is_finite()))
+                .collect(),
         }
     }
 
@@ -56,9 +59,11 @@ impl Cloud {
     /// Axis-aligned bounds `(min, max)`, or `None` for an empty cloud.
     pub fn bounds(&self) -> Option<(Point, Point)> {
         let first = *self.points.first()?;
-        Some(self.points.iter().fold((first, first), |(lo, hi), p| {
-            (lo.inf(p), hi.sup(p))
-        }))
+        Some(
+            self.points
+                .iter()
+                .fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p))),
+        )
     }
 
     /// Centroid, or `None` for an empty cloud.
@@ -69,7 +74,9 @@ impl Cloud {
         let sum = self
             .points
             .iter()
-            .fold(nalgebra::Vector3::<f64>::zeros(), |acc, p| acc + p.coords.cast::<f64>());
+            .fold(nalgebra::Vector3::<f64>::zeros(), |acc, p| {
+                acc + p.coords.cast::<f64>()
+            });
         Some(Point::from((sum / self.points.len() as f64).cast::<f32>()))
     }
 }
@@ -86,7 +93,10 @@ pub fn write_ply(mut out: impl Write, points: &[Point]) -> io::Result<()> {
     let mut w = io::BufWriter::new(&mut out);
     writeln!(w, "ply\nformat ascii 1.0\ncomment written by vantage")?;
     writeln!(w, "element vertex {}", points.len())?;
-    writeln!(w, "property float x\nproperty float y\nproperty float z\nend_header")?;
+    writeln!(
+        w,
+        "property float x\nproperty float y\nproperty float z\nend_header"
+    )?;
     for p in points {
         writeln!(w, "{} {} {}", p.x, p.y, p.z)?;
     }

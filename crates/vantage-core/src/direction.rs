@@ -92,7 +92,9 @@ impl FromStr for Direction {
         Direction::ALL
             .into_iter()
             .find(|d| d.name().eq_ignore_ascii_case(s.trim()))
-            .ok_or_else(|| ParseDirectionError { given: s.to_string() })
+            .ok_or_else(|| ParseDirectionError {
+                given: s.to_string(),
+            })
     }
 }
 

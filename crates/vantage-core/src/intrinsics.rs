@@ -24,7 +24,14 @@ pub struct Intrinsics {
 
 impl Default for Intrinsics {
     fn default() -> Self {
-        Self { width: 640, height: 480, fx: 462.0, fy: 462.0, cx: 319.5, cy: 239.5 }
+        Self {
+            width: 640,
+            height: 480,
+            fx: 462.0,
+            fy: 462.0,
+            cx: 319.5,
+            cy: 239.5,
+        }
     }
 }
 
@@ -81,7 +88,10 @@ impl Intrinsics {
     /// Checks the values describe a camera.
     pub fn validate(&self) -> Result<(), IntrinsicsError> {
         if self.width == 0 || self.height == 0 {
-            return Err(IntrinsicsError::EmptyImage { width: self.width, height: self.height });
+            return Err(IntrinsicsError::EmptyImage {
+                width: self.width,
+                height: self.height,
+            });
         }
         for (name, value) in [("fx", self.fx), ("fy", self.fy)] {
             if !(value.is_finite() && value > 0.0) {
@@ -89,14 +99,18 @@ impl Intrinsics {
             }
         }
         if !(self.cx.is_finite() && self.cy.is_finite()) {
-            return Err(IntrinsicsError::BadPrincipal { cx: self.cx, cy: self.cy });
+            return Err(IntrinsicsError::BadPrincipal {
+                cx: self.cx,
+                cy: self.cy,
+            });
         }
         Ok(())
     }
 
     /// Projects a point of the optical frame to pixel coordinates; `None` behind the camera.
     pub fn project(&self, p: &Point3<f64>) -> Option<Point2<f64>> {
-        (p.z > 0.0).then(|| Point2::new(self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy))
+        (p.z > 0.0)
+            .then(|| Point2::new(self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy))
     }
 
     /// The optical-frame point at pixel `(u, v)` and depth `z` (along the optical axis).
@@ -122,9 +136,18 @@ mod tests {
     #[test]
     fn validate_rejects_bad_values() {
         assert!(Intrinsics::default().validate().is_ok());
-        let k = Intrinsics { fx: -1.0, ..Default::default() };
-        assert!(matches!(k.validate(), Err(IntrinsicsError::BadFocal { name: "fx", .. })));
-        let k = Intrinsics { width: 0, ..Default::default() };
+        let k = Intrinsics {
+            fx: -1.0,
+            ..Default::default()
+        };
+        assert!(matches!(
+            k.validate(),
+            Err(IntrinsicsError::BadFocal { name: "fx", .. })
+        ));
+        let k = Intrinsics {
+            width: 0,
+            ..Default::default()
+        };
         assert!(k.validate().is_err());
     }
 }

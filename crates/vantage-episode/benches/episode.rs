@@ -18,7 +18,10 @@ fn three_views(robot: &Robot, config: &EpisodeConfig) -> Vec<(Cloud, Pose)> {
     let (scene, sphere, (mut vp, mut joints)) = sample_scene("drill", 3, robot, config).unwrap();
     let mesh = scene.world_mesh();
     let mut views = Vec::new();
-    for (k, dir) in [None, Some(Direction::W), Some(Direction::N)].into_iter().enumerate() {
+    for (k, dir) in [None, Some(Direction::W), Some(Direction::N)]
+        .into_iter()
+        .enumerate()
+    {
         if let Some(dir) = dir {
             let next = sphere.step(vp, dir, config.episode.step_deg.to_radians());
             joints = reach(robot, &sphere, next, &joints).unwrap();
@@ -69,17 +72,25 @@ fn bench_episode(c: &mut Criterion) {
     });
 
     let (_, obs) = stitch_all(&config, &views);
-    let normal_params = NormalParams { k: config.grasp.normal_k, radius: config.grasp.normal_radius };
+    let normal_params = NormalParams {
+        k: config.grasp.normal_k,
+        radius: config.grasp.normal_radius,
+    };
     g.bench_function("normals_fused_object", |b| {
         b.iter(|| black_box(estimate_normals(&obs.object.points, &normal_params)))
     });
     g.bench_function("grasp_synthesis_3_views", |b| {
-        b.iter(|| black_box(vantage_grasp::synthesize(&obs.object, &obs.table, &obs.unexplored, &config.grasp).unwrap()))
+        b.iter(|| {
+            black_box(
+                vantage_grasp::synthesize(&obs.object, &obs.table, &obs.unexplored, &config.grasp)
+                    .unwrap(),
+            )
+        })
     });
     g.bench_function("whole_episode_heuristic_drill_3", |b| {
         b.iter(|| {
             black_box(
-                run_sim_episode("drill", 3, &mut HeuristicPolicy::default(), robot.clone(), &config).unwrap(),
+                run_sim_episode("drill", 3, &mut HeuristicPolicy, robot.clone(), &config).unwrap(),
             )
         })
     });

@@ -19,7 +19,10 @@ pub struct LoopConfig {
 
 impl Default for LoopConfig {
     fn default() -> Self {
-        Self { max_steps: 5, step_deg: 20.0 }
+        Self {
+            max_steps: 5,
+            step_deg: 20.0,
+        }
     }
 }
 
@@ -39,7 +42,12 @@ pub struct SceneConfig {
 
 impl Default for SceneConfig {
     fn default() -> Self {
-        Self { radius: 0.40, max_polar_deg: 85.0, standing_probability: 0.5, xy_range: 0.05 }
+        Self {
+            radius: 0.40,
+            max_polar_deg: 85.0,
+            standing_probability: 0.5,
+            xy_range: 0.05,
+        }
     }
 }
 

@@ -33,8 +33,8 @@ pub use dataset::{
     RawOutcome, RawSample, SampleLabel,
 };
 pub use eval::{
-    Dropped, EpisodeResult, EvalParams, EvalReport, Method, MethodTiming, Start, SummaryRow, evaluate,
-    pose_seed, run_method, select_starts,
+    Dropped, EpisodeResult, EvalParams, EvalReport, Method, MethodTiming, Start, SummaryRow,
+    evaluate, pose_seed, run_method, select_starts,
 };
 pub use explore::{Explore3dPolicy, ExploreParams};
 pub use oracle::{OracleResult, bfs_oracle};

@@ -66,7 +66,11 @@ pub trait EpisodeIo {
     /// Moves the camera to `target`, acquires a view and returns the fused clouds.
     fn observe(&mut self, target: &ViewTarget) -> Result<Observation, EpisodeError>;
     /// Synthesizes a grasp on the fused clouds of `obs`.
-    fn synthesize(&mut self, obs: &Observation, step_index: u32) -> Result<GraspOutcome, EpisodeError>;
+    fn synthesize(
+        &mut self,
+        obs: &Observation,
+        step_index: u32,
+    ) -> Result<GraspOutcome, EpisodeError>;
 }
 
 /// One view of an episode.
@@ -127,7 +131,10 @@ impl EpisodeTrace {
 
     /// Best quality after each view (0 where none was scored).
     pub fn qualities(&self) -> Vec<f32> {
-        self.views.iter().map(|v| v.quality.unwrap_or(0.0)).collect()
+        self.views
+            .iter()
+            .map(|v| v.quality.unwrap_or(0.0))
+            .collect()
     }
 }
 
@@ -155,7 +162,12 @@ pub fn run_loop(
     let policy_name = policy.name().to_string();
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ REPLACEMENT_SALT);
     let start_vp = start.0;
-    let mut target = ViewTarget { viewpoint: start_vp, joints: start.1, direction: None, step_index: 0 };
+    let mut target = ViewTarget {
+        viewpoint: start_vp,
+        joints: start.1,
+        direction: None,
+        step_index: 0,
+    };
     let mut views = Vec::new();
     let mut previous: Option<Direction> = None;
     loop {
@@ -192,7 +204,13 @@ pub fn run_loop(
         if k >= cfg.max_steps {
             let why = record.reason.clone().unwrap_or_default();
             views.push(record);
-            return Ok(finish(views, format!("no good grasp within {} steps (last view: {why})", cfg.max_steps)));
+            return Ok(finish(
+                views,
+                format!(
+                    "no good grasp within {} steps (last view: {why})",
+                    cfg.max_steps
+                ),
+            ));
         }
         let (da, dp) = target.viewpoint.relative_to(&start_vp);
         let state = state_vector(&obs.object, &obs.unexplored, da, dp)
@@ -210,7 +228,11 @@ pub fn run_loop(
                 candidates: &candidates,
             });
         }
-        let proposed = policy.decide(&Decision { state: &state, step_index: k as usize, previous });
+        let proposed = policy.decide(&Decision {
+            state: &state,
+            step_index: k as usize,
+            previous,
+        });
         record.proposed = Some(proposed);
         let mut rejected = Vec::new();
         let mut dir = proposed;
@@ -229,11 +251,19 @@ pub fn run_loop(
         };
         let Some((vp, joints)) = next else {
             views.push(record);
-            return Ok(finish(views, "every step from this viewpoint leaves the workspace".into()));
+            return Ok(finish(
+                views,
+                "every step from this viewpoint leaves the workspace".into(),
+            ));
         };
         record.taken = Some(dir);
         views.push(record);
         previous = Some(dir);
-        target = ViewTarget { viewpoint: vp, joints, direction: Some(dir), step_index: k + 1 };
+        target = ViewTarget {
+            viewpoint: vp,
+            joints,
+            direction: Some(dir),
+            step_index: k + 1,
+        };
     }
 }

@@ -6,9 +6,14 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use vantage_grasp::{GraspOutcome, synthesize};
 use vantage_policy::Policy;
-use vantage_sim::{DepthCamera, Mesh, PoseSampling, Robot, Scene, TableSpec, Viewpoint, Viewsphere, sample_start};
+use vantage_sim::{
+    DepthCamera, Mesh, PoseSampling, Robot, Scene, TableSpec, Viewpoint, Viewsphere, sample_start,
+};
 
-use crate::{EpisodeConfig, EpisodeError, EpisodeIo, EpisodeTrace, Observation, Stitcher, ViewTarget, run_loop};
+use crate::{
+    EpisodeConfig, EpisodeError, EpisodeIo, EpisodeTrace, Observation, Stitcher, ViewTarget,
+    run_loop,
+};
 
 /// Seed salts, so that pose, start viewpoint and noise draw from independent streams.
 const POSE_SALT: u64 = 0x000B_1EC7;
@@ -40,8 +45,14 @@ pub struct SimIo {
 
 impl SimIo {
     /// Builds the world for `scene`, with an empty fusion state.
-    pub fn new(scene: Scene, robot: Arc<Robot>, config: &EpisodeConfig, seed: u64) -> Result<Self, EpisodeError> {
-        let stitcher = Stitcher::new(config.stitch.clone()).map_err(|e| EpisodeError::Setup(e.to_string()))?;
+    pub fn new(
+        scene: Scene,
+        robot: Arc<Robot>,
+        config: &EpisodeConfig,
+        seed: u64,
+    ) -> Result<Self, EpisodeError> {
+        let stitcher =
+            Stitcher::new(config.stitch.clone()).map_err(|e| EpisodeError::Setup(e.to_string()))?;
         let world_mesh = Arc::new(scene.world_mesh());
         Ok(Self {
             scene: Arc::new(scene),
@@ -81,20 +92,41 @@ impl SimIo {
 impl EpisodeIo for SimIo {
     fn observe(&mut self, target: &ViewTarget) -> Result<Observation, EpisodeError> {
         let k = target.step_index;
-        let fail = |message: String| EpisodeError::Observe { step_index: k, message };
-        let pose = self.robot.camera_pose(&target.joints).map_err(|e| fail(e.to_string()))?;
+        let fail = |message: String| EpisodeError::Observe {
+            step_index: k,
+            message,
+        };
+        let pose = self
+            .robot
+            .camera_pose(&target.joints)
+            .map_err(|e| fail(e.to_string()))?;
         let depth = self
             .camera
-            .render(&self.world_mesh, &pose, self.noise_seed.wrapping_add(k as u64))
+            .render(
+                &self.world_mesh,
+                &pose,
+                self.noise_seed.wrapping_add(k as u64),
+            )
             .map_err(|e| fail(e.to_string()))?;
-        let obs = self.stitcher.add_view(&depth.cloud(), &pose).map_err(|e| fail(e.to_string()))?;
+        let obs = self
+            .stitcher
+            .add_view(&depth.cloud(), &pose)
+            .map_err(|e| fail(e.to_string()))?;
         self.last = Some(obs.clone());
         Ok(obs)
     }
 
-    fn synthesize(&mut self, obs: &Observation, step_index: u32) -> Result<GraspOutcome, EpisodeError> {
-        synthesize(&obs.object, &obs.table, &obs.unexplored, &self.grasp)
-            .map_err(|e| EpisodeError::Synthesize { step_index, message: e.to_string() })
+    fn synthesize(
+        &mut self,
+        obs: &Observation,
+        step_index: u32,
+    ) -> Result<GraspOutcome, EpisodeError> {
+        synthesize(&obs.object, &obs.table, &obs.unexplored, &self.grasp).map_err(|e| {
+            EpisodeError::Synthesize {
+                step_index,
+                message: e.to_string(),
+            }
+        })
     }
 }
 
@@ -110,7 +142,8 @@ pub fn sample_scene(
     robot: &Robot,
     config: &EpisodeConfig,
 ) -> Result<Sampled<Scene>, EpisodeError> {
-    let setup = |e: &dyn std::fmt::Display| EpisodeError::Setup(format!("{object} seed {seed}: {e}"));
+    let setup =
+        |e: &dyn std::fmt::Display| EpisodeError::Setup(format!("{object} seed {seed}: {e}"));
     let mesh = vantage_sim::object_mesh(object).map_err(|e| setup(&e))?;
     let sampling = PoseSampling {
         opening: config.grasp.opening as f64,
@@ -118,8 +151,14 @@ pub fn sample_scene(
         xy_range: config.scene.xy_range,
     };
     let mut pose_rng = ChaCha8Rng::seed_from_u64(seed ^ POSE_SALT);
-    let pose = vantage_sim::sample_object_pose(&mesh, &mut pose_rng, &sampling).map_err(|e| setup(&e))?;
-    let scene = Scene { object_name: object.to_string(), object: mesh, object_pose: pose, table: TableSpec::default() };
+    let pose =
+        vantage_sim::sample_object_pose(&mesh, &mut pose_rng, &sampling).map_err(|e| setup(&e))?;
+    let scene = Scene {
+        object_name: object.to_string(),
+        object: mesh,
+        object_pose: pose,
+        table: TableSpec::default(),
+    };
     let sphere = Viewsphere {
         centre: scene.viewsphere_centre(),
         radius: config.scene.radius,
@@ -135,8 +174,8 @@ pub fn sample_scene(
 /// ```no_run
 /// use std::sync::Arc;
 /// use vantage_episode::{EpisodeConfig, run_sim_episode};
-/// let robot = Arc::new(vantage_sim::Robot::default_arm().unwrap());
-/// let mut policy = vantage_policy::HeuristicPolicy::default();
+/// let robot = Arc::new(vantage_sim::Robot::default_arm());
+/// let mut policy = vantage_policy::HeuristicPolicy;
 /// let trace = run_sim_episode("drill", 3, &mut policy, robot, &EpisodeConfig::default()).unwrap();
 /// println!("success {} after {} steps", trace.success, trace.steps);
 /// ```
@@ -148,5 +187,13 @@ pub fn run_sim_episode(
     config: &EpisodeConfig,
 ) -> Result<EpisodeTrace, EpisodeError> {
     let (mut io, sphere, start) = SimIo::sample(object, seed, robot.clone(), config)?;
-    run_loop(&mut io, policy, &robot, &sphere, start, &config.episode, (object, seed))
+    run_loop(
+        &mut io,
+        policy,
+        &robot,
+        &sphere,
+        start,
+        &config.episode,
+        (object, seed),
+    )
 }

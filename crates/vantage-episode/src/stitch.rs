@@ -20,7 +20,11 @@ pub struct StitchConfig {
 
 impl Default for StitchConfig {
     fn default() -> Self {
-        Self { voxel: 0.0075, table: TableParams::default(), unexplored: UnexploredParams::default() }
+        Self {
+            voxel: 0.0075,
+            table: TableParams::default(),
+            unexplored: UnexploredParams::default(),
+        }
     }
 }
 
@@ -62,7 +66,12 @@ impl Stitcher {
     /// A stitcher with no views yet.
     pub fn new(config: StitchConfig) -> Result<Self, StitchError> {
         let fusion = Fusion::new(config.voxel).map_err(|e| StitchError::Config(e.to_string()))?;
-        Ok(Self { config, fusion, unexplored: None, views: 0 })
+        Ok(Self {
+            config,
+            fusion,
+            unexplored: None,
+            views: 0,
+        })
     }
 
     /// Forgets every view.
@@ -78,7 +87,11 @@ impl Stitcher {
     }
 
     /// Adds a view: its points in the camera frame and the camera pose in the world.
-    pub fn add_view(&mut self, view_camera: &Cloud, world_from_camera: &Pose) -> Result<Observation, StitchError> {
+    pub fn add_view(
+        &mut self,
+        view_camera: &Cloud,
+        world_from_camera: &Pose,
+    ) -> Result<Observation, StitchError> {
         let view = self.views;
         let err = |message: String| StitchError::View { view, message };
         let world = view_camera.transformed(world_from_camera);
@@ -86,12 +99,18 @@ impl Stitcher {
         let fused = self.fusion.cloud();
         let split = split_table(&fused, &self.config.table).map_err(|e| err(e.to_string()))?;
         if self.unexplored.is_none() {
-            let region = UnexploredRegion::init(&split.object, &self.config.unexplored).map_err(|e| err(e.to_string()))?;
+            let region = UnexploredRegion::init(&split.object, &self.config.unexplored)
+                .map_err(|e| err(e.to_string()))?;
             self.unexplored = Some(region);
         }
         let region = self.unexplored.as_mut().expect("initialised above");
         region.carve(view_camera, world_from_camera);
         self.views += 1;
-        Ok(Observation { object: split.object, table: split.table, unexplored: region.cloud(), fused_points: fused.len() })
+        Ok(Observation {
+            object: split.object,
+            table: split.table,
+            unexplored: region.cloud(),
+            fused_points: fused.len(),
+        })
     }
 }

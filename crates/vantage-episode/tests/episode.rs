@@ -27,8 +27,8 @@ fn an_episode_is_identical_for_the_same_seed() {
 
 #[test]
 fn different_seeds_give_different_scenes() {
-    let a = run("drill", 1, &mut HeuristicPolicy::default());
-    let b = run("drill", 2, &mut HeuristicPolicy::default());
+    let a = run("drill", 1, &mut HeuristicPolicy);
+    let b = run("drill", 2, &mut HeuristicPolicy);
     assert_ne!(
         (a.views[0].azimuth, a.views[0].fused_points),
         (b.views[0].azimuth, b.views[0].fused_points),
@@ -43,16 +43,33 @@ fn different_seeds_give_different_scenes() {
 fn traces_obey_the_loop_rules() {
     let config = EpisodeConfig::default();
     for seed in 0..12u64 {
-        let object = ["drill", "glass", "bowl", "square_prism", "rectangular_prism"][seed as usize % 5];
+        let object = [
+            "drill",
+            "glass",
+            "bowl",
+            "square_prism",
+            "rectangular_prism",
+        ][seed as usize % 5];
         let t = run(object, seed, &mut RandomPolicy::new(seed));
         let context = format!("{object} seed {seed}: {t:#?}");
         assert_eq!(t.views.len() as u32, t.steps + 1, "{context}");
         assert!(t.steps <= config.episode.max_steps, "{context}");
         assert_eq!(t.success, t.views.last().unwrap().success, "{context}");
-        assert!(t.views[..t.views.len() - 1].iter().all(|v| !v.success && v.taken.is_some()), "{context}");
+        assert!(
+            t.views[..t.views.len() - 1]
+                .iter()
+                .all(|v| !v.success && v.taken.is_some()),
+            "{context}"
+        );
         for w in t.views.windows(2) {
-            assert!(w[1].fused_points >= w[0].fused_points, "fused cloud shrank: {context}");
-            assert!(w[1].unexplored_points <= w[0].unexplored_points, "unexplored region grew: {context}");
+            assert!(
+                w[1].fused_points >= w[0].fused_points,
+                "fused cloud shrank: {context}"
+            );
+            assert!(
+                w[1].unexplored_points <= w[0].unexplored_points,
+                "unexplored region grew: {context}"
+            );
         }
         if t.success {
             let g = t.grasp.as_ref().expect("a successful episode has a grasp");
@@ -77,17 +94,35 @@ fn heuristic_succeeds_on_drill_and_glass_from_most_failing_starts() {
             if starts == 50 {
                 break;
             }
-            let mut policy = HeuristicPolicy::default();
-            let (mut io, sphere, start) = SimIo::sample(object, seed, robot.clone(), &config).unwrap();
-            let trace = run_loop(&mut io, &mut policy, &robot, &sphere, start, &config.episode, (object, seed)).unwrap();
+            let mut policy = HeuristicPolicy;
+            let (mut io, sphere, start) =
+                SimIo::sample(object, seed, robot.clone(), &config).unwrap();
+            let trace = run_loop(
+                &mut io,
+                &mut policy,
+                &robot,
+                &sphere,
+                start,
+                &config.episode,
+                (object, seed),
+            )
+            .unwrap();
             if trace.success && trace.steps == 0 {
                 continue; // the first view already gives a good grasp: not a start of the protocol
             }
             starts += 1;
             successes += trace.success as u32;
         }
-        println!("heuristic on {object}: {successes} of {starts} failing starts reach a good grasp within 5 steps");
-        assert_eq!(starts, 50, "{object}: fewer than 50 failing starts in 200 seeds");
-        assert!(successes * 2 > starts, "{object}: heuristic succeeded from only {successes} of {starts} starts");
+        println!(
+            "heuristic on {object}: {successes} of {starts} failing starts reach a good grasp within 5 steps"
+        );
+        assert_eq!(
+            starts, 50,
+            "{object}: fewer than 50 failing starts in 200 seeds"
+        );
+        assert!(
+            successes * 2 > starts,
+            "{object}: heuristic succeeded from only {successes} of {starts} starts"
+        );
     }
 }

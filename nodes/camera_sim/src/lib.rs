@@ -131,17 +131,19 @@ impl CameraSimParams {
                 s.xy_range >= 0.0,
                 "must be finite and >= 0",
             ),
-            (
-                "grasp.opening",
-                f64::from(self.grasp.opening),
-                self.grasp.opening > 0.0,
-                "must be finite and > 0",
-            ),
         ];
         for (key, value, ok, problem) in checks {
             if !(value.is_finite() && ok) {
                 return Err(BadParam::new(key, value, problem));
             }
+        }
+        let opening = self.grasp.opening;
+        if !(opening.is_finite() && opening > 0.0) {
+            return Err(BadParam::new(
+                "grasp.opening",
+                opening,
+                "must be finite and > 0",
+            ));
         }
         let c = &self.camera;
         c.validate().map_err(|e| {
@@ -191,6 +193,24 @@ pub enum CameraSimError {
     BadStep {
         /// What is wrong.
         reason: String,
+    },
+    /// A step around another viewsphere than the current scene's: the scene was reset
+    /// (by another client) since the step's episode started. Nothing is published, so
+    /// that episode fails (times out) instead of mixing two scenes.
+    #[error(
+        "step {step_index} is for viewsphere centre {step_centre:?} radius {step_radius}, but the current scene's is centre {centre:?} radius {radius}: the scene was reset since; step ignored"
+    )]
+    SceneChanged {
+        /// The command's step index.
+        step_index: u32,
+        /// The command's centre.
+        step_centre: [f64; 3],
+        /// The command's radius.
+        step_radius: f64,
+        /// The current scene's centre.
+        centre: [f64; 3],
+        /// The current scene's radius.
+        radius: f64,
     },
     /// The commanded viewpoint is outside the workspace; nothing was published.
     #[error("workspace violation at step {step_index}: {message}")]
@@ -405,6 +425,25 @@ impl CameraSim {
             });
         }
         let current = self.current.as_ref().ok_or(CameraSimError::NoScene)?;
+        let step_centre = [msg.centre.x, msg.centre.y, msg.centre.z];
+        let c = current.sphere.centre;
+        let centre = [c.x, c.y, c.z];
+        // The policy sends back the reset reply's centre and radius bit for bit; the
+        // tolerance only forgives a peer that round-trips them through text.
+        let same = step_centre
+            .iter()
+            .zip(&centre)
+            .all(|(a, b)| (a - b).abs() <= 1e-9)
+            && (msg.radius - current.sphere.radius).abs() <= 1e-9;
+        if !same {
+            return Err(CameraSimError::SceneChanged {
+                step_index: msg.step_index,
+                step_centre,
+                step_radius: msg.radius,
+                centre,
+                radius: current.sphere.radius,
+            });
+        }
         let sphere = Viewsphere {
             centre: msg.centre.into(),
             radius: msg.radius,
@@ -632,6 +671,50 @@ mod tests {
         );
         assert!(!reply.success && reply.reason.contains("no_such_object"));
         assert!(view.is_none());
+    }
+
+    #[test]
+    fn a_step_of_a_scene_reset_since_is_refused() {
+        let mut sim = CameraSim::new(CameraSimParams::default()).unwrap();
+        let reset = |sim: &mut CameraSim, object: &str, seed| {
+            let req = ResetSceneRequest {
+                object: object.into(),
+                seed,
+            };
+            let (reply, _) = sim.reset(&req, T);
+            assert!(reply.success, "{}", reply.reason);
+            reply
+        };
+        let first = reset(&mut sim, "drill", 3);
+        let step = ViewsphereStep {
+            header: Header::new(T, "world"),
+            centre: first.viewsphere_centre,
+            radius: first.viewsphere_radius,
+            azimuth: first.start_azimuth + 0.2,
+            polar: first.start_polar,
+            step_index: 1,
+            ..Default::default()
+        };
+        assert!(sim.step(&step, T).is_ok());
+        // Another client resets to another scene: the old episode's next step is refused.
+        let second = reset(&mut sim, "glass", 8);
+        assert_ne!(second.viewsphere_centre, first.viewsphere_centre);
+        let joints = sim.state().unwrap().0.to_vec();
+        let e = sim
+            .step(
+                &ViewsphereStep {
+                    step_index: 2,
+                    ..step.clone()
+                },
+                T,
+            )
+            .unwrap_err();
+        assert!(
+            matches!(e, CameraSimError::SceneChanged { step_index: 2, .. }),
+            "{e}"
+        );
+        assert!(e.to_string().contains("the scene was reset since"), "{e}");
+        assert_eq!(sim.state().unwrap().0, joints.as_slice());
     }
 
     #[test]

@@ -53,8 +53,9 @@ impl Default for StitcherParams {
 }
 
 /// `Err` naming `key` unless `value` is finite and > 0.
-fn positive(key: &str, value: f64) -> Result<(), BadParam> {
-    if value.is_finite() && value > 0.0 {
+fn positive<T: Into<f64> + Copy + std::fmt::Display>(key: &str, value: T) -> Result<(), BadParam> {
+    let v: f64 = value.into();
+    if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
         Err(BadParam::new(key, value, "must be finite and > 0"))
@@ -62,8 +63,12 @@ fn positive(key: &str, value: f64) -> Result<(), BadParam> {
 }
 
 /// `Err` naming `key` unless `value` is finite and >= 0.
-fn non_negative(key: &str, value: f64) -> Result<(), BadParam> {
-    if value.is_finite() && value >= 0.0 {
+fn non_negative<T: Into<f64> + Copy + std::fmt::Display>(
+    key: &str,
+    value: T,
+) -> Result<(), BadParam> {
+    let v: f64 = value.into();
+    if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
         Err(BadParam::new(key, value, "must be finite and >= 0"))
@@ -98,7 +103,7 @@ impl StitcherParams {
         }
         non_negative("tf_wait_s", self.tf_wait_s)?;
         let s = &self.stitch;
-        positive("stitch.voxel", f64::from(s.voxel))?;
+        positive("stitch.voxel", s.voxel)?;
         let t = &s.table;
         if t.ransac.iterations == 0 {
             return Err(BadParam::new(
@@ -107,7 +112,7 @@ impl StitcherParams {
                 "must be at least 1",
             ));
         }
-        positive("stitch.table.ransac.distance", f64::from(t.ransac.distance))?;
+        positive("stitch.table.ransac.distance", t.ransac.distance)?;
         if let Some(p) = t.ransac.probability
             && !(p > 0.0 && p < 1.0)
         {
@@ -117,23 +122,23 @@ impl StitcherParams {
                 "must be in (0, 1)",
             ));
         }
-        let tilt = f64::from(t.max_tilt);
-        if !(tilt.is_finite() && (0.0..=std::f64::consts::FRAC_PI_2).contains(&tilt)) {
+        let tilt = t.max_tilt;
+        if !(tilt.is_finite() && (0.0..=std::f32::consts::FRAC_PI_2).contains(&tilt)) {
             return Err(BadParam::new(
                 "stitch.table.max_tilt",
                 tilt,
                 "must be in [0, pi/2] radians",
             ));
         }
-        non_negative("stitch.table.margin", f64::from(t.margin))?;
+        non_negative("stitch.table.margin", t.margin)?;
         if let Some(roi) = t.roi {
-            positive("stitch.table.roi.radius", f64::from(roi.radius))?;
+            positive("stitch.table.roi.radius", roi.radius)?;
         }
         let u = &s.unexplored;
-        positive("stitch.unexplored.spacing", f64::from(u.spacing))?;
-        positive("stitch.unexplored.scale", f64::from(u.scale))?;
-        non_negative("stitch.unexplored.margin", f64::from(u.margin))?;
-        positive("stitch.unexplored.bin", f64::from(u.bin))?;
+        positive("stitch.unexplored.spacing", u.spacing)?;
+        positive("stitch.unexplored.scale", u.scale)?;
+        non_negative("stitch.unexplored.margin", u.margin)?;
+        positive("stitch.unexplored.bin", u.bin)?;
         if !u.min_height.is_finite() {
             return Err(BadParam::new(
                 "stitch.unexplored.min_height",
@@ -195,8 +200,8 @@ pub enum StitcherError {
         stamp: Stamp,
         /// How long it waited.
         waited: Duration,
-        /// The last lookup error.
-        source: TfError,
+        /// The last lookup error (boxed: it is large and this path is rare).
+        source: Box<TfError>,
     },
     /// The fusion pipeline rejected the view.
     #[error("cloud at {stamp}: {message}")]
@@ -352,7 +357,7 @@ impl StitcherNode {
                         frame: p.frame.clone(),
                         stamp,
                         waited,
-                        source,
+                        source: Box::new(source),
                     }));
                     self.pending.pop_front();
                     continue;

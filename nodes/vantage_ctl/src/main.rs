@@ -81,7 +81,7 @@ fn echo(m: &GraspResult) {
         qualities: &m.qualities,
     };
     match serde_yaml::to_string(&p) {
-        Ok(y) => print!("{y}---\n"),
+        Ok(y) => println!("{y}---"),
         Err(e) => eprintln!("cannot print the result: {e}"),
     }
 }
