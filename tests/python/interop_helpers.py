@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import os
 import tempfile
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Sequence, Tuple
 
 # ----------------------------------------------------------------- Fast DDS large data
 #
@@ -453,8 +454,6 @@ def start_staggered(start_nodes, names, delay: float = 0.5, **kw) -> NodeSets:
     sets = []
     for i, name in enumerate(names):
         if i:
-            import time
-
             time.sleep(delay)
         overrides = {name: kw["params_overrides"][name]} if name in kw.get("params_overrides", {}) else None
         sets.append(start_nodes([name], params_overrides=overrides))

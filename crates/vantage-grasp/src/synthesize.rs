@@ -20,7 +20,10 @@ pub struct Grasp {
     pub pose: Pose,
     /// The contacts `a`, `b` (downsampled object points); the closing axis runs `a -> b`.
     pub contacts: [Point; 2],
-    /// Unit surface normals at the contacts, oriented away from the object's centroid.
+    /// Unit surface normals at the contacts, pointing out of the object: for a pinch
+    /// grasp each contact's outward normal points away from the other contact, so
+    /// `normals[0]` points away from `contacts[1]` and vice versa (an antipodal
+    /// grasp has them nearly opposite). Scoring does not depend on the sign.
     pub normals: [Vector3<f32>; 2],
     /// Unit approach direction in the world (the TCP `z` axis, pointing into the object).
     pub approach: Vector3<f32>,
@@ -241,13 +244,23 @@ pub fn synthesize(
     ))
 }
 
+/// `n` or `-n`, whichever points against `towards_other` (out of the object at a
+/// pinch contact). The centroid rule used for scoring gets this wrong on concave and
+/// compound objects, where the centroid can lie outside the grasped part.
+fn away_from(n: Vector3<f32>, towards_other: Vector3<f32>) -> Vector3<f32> {
+    if n.dot(&towards_other) > 0.0 { -n } else { n }
+}
+
 fn make_grasp(contacts: &Contacts, pair: &ScoredPair, approach: &Vector3<f64>) -> Grasp {
     let (i, j) = (pair.a, pair.b);
     let (a, b) = (contacts.points[i], contacts.points[j]);
     Grasp {
         pose: tcp_pose(&a, &b, approach),
         contacts: [a, b],
-        normals: [contacts.normals[i], contacts.normals[j]],
+        normals: [
+            away_from(contacts.normals[i], b - a),
+            away_from(contacts.normals[j], a - b),
+        ],
         approach: approach.cast::<f32>(),
         width: (b - a).norm(),
         quality: pair.quality,

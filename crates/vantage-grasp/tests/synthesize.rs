@@ -110,6 +110,14 @@ fn box_on_table_is_grasped_across_opposite_faces() {
         g.width <= params.max_width() && g.quality >= params.quality_threshold,
         "{g:?}"
     );
+    // Normals point out of the box at each contact: along the face normal, away
+    // from the other contact, so nearly opposite each other.
+    let ab = g.contacts[1] - g.contacts[0];
+    assert!(
+        g.normals[0].dot(&ab) < 0.0 && g.normals[1].dot(&ab) > 0.0,
+        "{g:?}"
+    );
+    assert!(g.normals[0].dot(&g.normals[1]) < -0.95, "{g:?}");
     // The reported pose is consistent and collision-free.
     let tcp = g.pose.translation.vector.cast::<f32>();
     assert!(

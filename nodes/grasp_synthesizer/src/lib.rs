@@ -125,6 +125,11 @@ impl GraspService {
         &self.params
     }
 
+    /// Uses `params` from the next request on (a `ros2 param set`).
+    pub fn set_params(&mut self, params: GraspSynthesizerParams) {
+        self.params = params;
+    }
+
     /// Keeps the latest cloud of a stitcher topic (for `use_latest`).
     pub fn on_fused(&mut self, which: Fused, msg: PointCloud2) {
         self.latest[which as usize] = Some(msg);

@@ -38,6 +38,8 @@ async fn run() -> anyhow::Result<()> {
         .subscription::<PointCloud2>("/stitcher/unexplored_points", qos::reliable_keep_last(1))?;
     let markers = node.publisher::<MarkerArray>("/grasp_markers", qos::default())?;
     let server = node.server::<SynthesizeGrasp>("/synthesize_grasp")?;
+    // `ros2 param set` takes effect on the next request.
+    let mut param_updates = node.params_watch();
     log.info("grasp_synthesizer up");
 
     let shutdown = shutdown_signal();
@@ -47,6 +49,19 @@ async fn run() -> anyhow::Result<()> {
             sig = &mut shutdown => {
                 log.info(&format!("shutting down ({sig:?})"));
                 return Ok(());
+            }
+            changed = param_updates.changed() => {
+                if changed.is_err() {
+                    continue;
+                }
+                let new = param_updates.borrow_and_update().clone();
+                match new.validate() {
+                    Ok(()) => {
+                        service.set_params(new);
+                        log.info("parameters updated");
+                    }
+                    Err(e) => log.error(&format!("parameter update ignored: {e}")),
+                }
             }
             m = object.async_take() => match m {
                 Ok((m, _)) => service.on_fused(Fused::Object, m),

@@ -34,6 +34,9 @@ pub struct StitcherParams {
     pub camera_frame: String,
     /// Clouds with more points (width * height) are rejected before decoding.
     pub max_points: u64,
+    /// Points whose optical depth `z` is outside `(0, max_range]` metres are dropped (a
+    /// depth camera cannot see them); a cloud with none left is rejected.
+    pub max_range: f32,
     /// How long a cloud waits for its transform before it is dropped, seconds.
     pub tf_wait_s: f64,
     /// The fusion pipeline, as the in-process runner's `stitch` section.
@@ -46,6 +49,7 @@ impl Default for StitcherParams {
             world_frame: "world".into(),
             camera_frame: "camera_depth_optical_frame".into(),
             max_points: 4_000_000,
+            max_range: 3.0,
             tf_wait_s: 0.5,
             stitch: StitchConfig::default(),
         }
@@ -101,6 +105,7 @@ impl StitcherParams {
         if self.max_points == 0 {
             return Err(BadParam::new("max_points", 0, "must be at least 1"));
         }
+        positive("max_range", self.max_range)?;
         non_negative("tf_wait_s", self.tf_wait_s)?;
         let s = &self.stitch;
         positive("stitch.voxel", s.voxel)?;
@@ -188,6 +193,18 @@ pub enum StitcherError {
         height: u32,
         /// Points dropped as NaN / infinite.
         dropped: usize,
+    },
+    /// Every finite point lies outside the depth range `(0, max_range]`.
+    #[error(
+        "cloud at {stamp} has no points within the depth range (0, {max_range}] m ({points} finite points outside it)"
+    )]
+    OutOfRange {
+        /// The cloud's stamp.
+        stamp: Stamp,
+        /// Finite points, all out of range.
+        points: usize,
+        /// `max_range`.
+        max_range: f32,
     },
     /// The transform did not arrive in time.
     #[error("no transform {world} <- {frame} at {stamp} after {waited:?}: {source}")]
@@ -318,7 +335,7 @@ impl StitcherNode {
         let options = DecodeOptions {
             max_points: self.params.max_points,
         };
-        let decoded = decode_xyz(msg, &options)
+        let mut decoded = decode_xyz(msg, &options)
             .map_err(|source| StitcherError::Malformed { stamp, source })?;
         if decoded.cloud.is_empty() {
             return Err(StitcherError::NoPoints {
@@ -326,6 +343,19 @@ impl StitcherNode {
                 width: decoded.width,
                 height: decoded.height,
                 dropped: decoded.dropped_non_finite,
+            });
+        }
+        let finite = decoded.cloud.len();
+        let max_range = self.params.max_range;
+        decoded
+            .cloud
+            .points
+            .retain(|p| p.z > 0.0 && p.z <= max_range);
+        if decoded.cloud.is_empty() {
+            return Err(StitcherError::OutOfRange {
+                stamp,
+                points: finite,
+                max_range,
             });
         }
         self.pending.push_back(Pending {
@@ -456,6 +486,26 @@ mod tests {
         assert_eq!(node.views(), 1);
         node.reset();
         assert_eq!(node.views(), 0);
+    }
+
+    #[test]
+    fn points_outside_the_depth_range_are_dropped() {
+        let mut node = StitcherNode::new(StitcherParams::default()).unwrap();
+        let now = Instant::now();
+        let header = Header::new(Time { sec: 4, nanosec: 0 }, "camera_depth_optical_frame");
+        let at = |z: f32| vantage_core::Point::new(0.0, 0.0, z);
+        let far = [at(3.5), at(-0.2), at(1e30), at(0.0)];
+        let msg = vantage_msgs::encode_xyz(header.clone(), &far, 4, 1).unwrap();
+        let e = node.on_cloud(&msg, now).unwrap_err();
+        assert!(
+            matches!(e, StitcherError::OutOfRange { points: 4, .. }),
+            "{e}"
+        );
+        assert_eq!(node.pending(), 0);
+        let mixed = [at(3.5), at(0.5), at(3.0)];
+        let msg = vantage_msgs::encode_xyz(header, &mixed, 3, 1).unwrap();
+        node.on_cloud(&msg, now).unwrap();
+        assert_eq!(node.pending[0].cloud.points, [at(0.5), at(3.0)]);
     }
 
     #[test]

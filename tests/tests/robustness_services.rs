@@ -1,0 +1,269 @@
+//! Services under bad requests and load, over DDS:
+//! - `/synthesize_grasp` answers empty and malformed clouds with `success = false` and a
+//!   reason, then 8 concurrent clients x 100 calls each get every reply, each equal to
+//!   the in-process answer to their own request (no lost, crossed or wrong replies);
+//! - `start_episode` while an episode runs is refused with a reason;
+//! - a `/camera_sim/reset_scene` by another client during an episode: the camera applies
+//!   it and ignores the old episode's next step, that episode fails with a clear reason
+//!   (no views within `observe_timeout_s`), and the next episode succeeds.
+
+mod robustness;
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use grasp_synthesizer::{GraspService, GraspSynthesizerParams};
+use robustness::{Episodes, in_process, spawn_all};
+use vantage_core::{Cloud, Point};
+use vantage_integration_tests::{Nodes, context};
+use vantage_msgs::builtin_interfaces::Time;
+use vantage_msgs::encode_cloud;
+use vantage_msgs::sensor_msgs::PointCloud2;
+use vantage_msgs::std_msgs::Header;
+use vantage_msgs::vantage_msgs::{
+    ResetScene, ResetSceneRequest, SynthesizeGrasp, SynthesizeGraspRequest, SynthesizeGraspResponse,
+};
+use vantage_ros::{NoParams, NodeHandle, RosArgs};
+
+const CLIENTS: usize = 8;
+const CALLS: usize = 100;
+
+/// The surface of a 4 cm box (5 mm grid) at `(x, 0, 0.02)`: graspable, and cheap.
+fn box_cloud(x: f32) -> PointCloud2 {
+    let mut pts = Vec::new();
+    let n = 9;
+    let at = |i: usize| -0.02 + 0.005 * i as f32;
+    for i in 0..n {
+        for j in 0..n {
+            for (a, b, c) in [
+                (at(i), at(j), -0.02),
+                (at(i), at(j), 0.02),
+                (at(i), -0.02, at(j)),
+                (at(i), 0.02, at(j)),
+                (-0.02, at(i), at(j)),
+                (0.02, at(i), at(j)),
+            ] {
+                pts.push(Point::new(x + a, b, 0.021 + c));
+            }
+        }
+    }
+    let header = Header::new(Time { sec: 5, nanosec: 0 }, "world");
+    encode_cloud(header, &Cloud::from_points_lossy(pts)).unwrap()
+}
+
+/// Request `k` of the load test: one of 8 objects, one of 3 thresholds.
+fn request(k: usize) -> SynthesizeGraspRequest {
+    SynthesizeGraspRequest {
+        use_latest: false,
+        object_points: box_cloud(0.01 * (k % CLIENTS) as f32),
+        quality_threshold: [0.0, 100.0, 179.5][k % 3],
+        ..Default::default()
+    }
+}
+
+/// The reply without its stamp (the server stamps it with its clock).
+fn unstamped(mut r: SynthesizeGraspResponse) -> SynthesizeGraspResponse {
+    r.grasp.pose.header.stamp = Time::default();
+    r
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn synthesize_grasp_rejects_bad_clouds_and_serves_8_concurrent_clients() {
+    const DOMAIN: u16 = 63;
+    let mut nodes = Nodes::new("robustness_services", DOMAIN).unwrap();
+    nodes.spawn("grasp_synthesizer", &[]).unwrap();
+    nodes.wait_for_logs(" up", Duration::from_secs(30)).unwrap();
+    let ctx = context(DOMAIN).unwrap();
+    let mut node =
+        NodeHandle::<NoParams>::with_context(&ctx, "robustness_services", &RosArgs::default())
+            .unwrap();
+    let clients: Vec<_> = (0..CLIENTS)
+        .map(|_| node.client::<SynthesizeGrasp>("/synthesize_grasp").unwrap())
+        .collect();
+
+    // Empty and malformed requests: a reason each, and the service keeps answering.
+    let good = box_cloud(0.0);
+    let mut camera = good.clone();
+    camera.header.frame_id = "camera_depth_optical_frame".into();
+    let bad = [
+        (SynthesizeGraspRequest::default(), "object cloud is empty"),
+        (
+            SynthesizeGraspRequest {
+                use_latest: true,
+                ..Default::default()
+            },
+            "no fused clouds received yet",
+        ),
+        (
+            SynthesizeGraspRequest {
+                object_points: PointCloud2 {
+                    fields: Vec::new(),
+                    ..good.clone()
+                },
+                ..Default::default()
+            },
+            "object_points: malformed cloud: field \"x\" is missing",
+        ),
+        (
+            SynthesizeGraspRequest {
+                object_points: good.clone(),
+                unexplored_points: PointCloud2 {
+                    width: 50_000_000,
+                    ..good.clone()
+                },
+                ..Default::default()
+            },
+            "unexplored_points: malformed cloud: cloud of 50000000 points exceeds the limit of 4000000",
+        ),
+        (
+            SynthesizeGraspRequest {
+                object_points: PointCloud2 {
+                    row_step: 3,
+                    ..good.clone()
+                },
+                ..Default::default()
+            },
+            "object_points: malformed cloud: row_step 3 is less than",
+        ),
+        (
+            SynthesizeGraspRequest {
+                object_points: camera,
+                ..Default::default()
+            },
+            "object_points: frame \"camera_depth_optical_frame\" is not the world frame",
+        ),
+    ];
+    let service = GraspService::new(GraspSynthesizerParams::default());
+    for (req, want) in bad {
+        let r = node
+            .call(&clients[0], req.clone(), Duration::from_secs(30))
+            .await
+            .unwrap();
+        assert!(!r.success && r.reason.starts_with(want), "{want}: {r:?}");
+        // Still answering, and right: a good request gets the in-process answer.
+        let ok = request(1);
+        let r = node
+            .call(&clients[0], ok.clone(), Duration::from_secs(30))
+            .await
+            .unwrap();
+        let expected = service.handle(&ok, Time::default()).response;
+        assert_eq!(unstamped(r), unstamped(expected), "after {want}");
+    }
+
+    // Load: every client makes CALLS calls, in turn through the request kinds.
+    let expected: Vec<SynthesizeGraspResponse> = (0..CLIENTS * 3)
+        .map(|k| unstamped(service.handle(&request(k), Time::default()).response))
+        .collect();
+    assert!(
+        expected.iter().any(|r| r.success) && expected.iter().any(|r| !r.success),
+        "the load mixes good grasps and failures"
+    );
+    let node = Arc::new(node);
+    let t0 = Instant::now();
+    let mut tasks = tokio::task::JoinSet::new();
+    for (c, client) in clients.into_iter().enumerate() {
+        let node = Arc::clone(&node);
+        let expected = expected.clone();
+        tasks.spawn(async move {
+            let mut wrong = Vec::new();
+            for i in 0..CALLS {
+                // Client c's i-th call: object c, threshold i % 3 (k = c + 8 * (i % 3)).
+                let k = c + CLIENTS * (i % 3);
+                let req = request(k);
+                assert_eq!(req, request(k));
+                let req = SynthesizeGraspRequest {
+                    quality_threshold: request(i % 3 * CLIENTS).quality_threshold,
+                    ..request(c)
+                };
+                let want = &expected[c + CLIENTS * (i % 3)];
+                let _ = k;
+                match node.call(&client, req, Duration::from_secs(30)).await {
+                    Ok(r) if unstamped(r.clone()) == *want => {}
+                    Ok(r) => wrong.push(format!("client {c} call {i}: {r:?}, want {want:?}")),
+                    Err(e) => wrong.push(format!("client {c} call {i}: {e}")),
+                }
+            }
+            wrong
+        });
+    }
+    let mut wrong = Vec::new();
+    while let Some(r) = tasks.join_next().await {
+        wrong.extend(r.unwrap());
+    }
+    let secs = t0.elapsed().as_secs_f64();
+    println!(
+        "{CLIENTS} clients x {CALLS} calls of /synthesize_grasp: {secs:.2} s, {:.0} calls/s",
+        (CLIENTS * CALLS) as f64 / secs
+    );
+    assert!(
+        wrong.is_empty(),
+        "{} bad replies, e.g. {:?}",
+        wrong.len(),
+        &wrong[..wrong.len().min(3)]
+    );
+    assert!(nodes.all_running());
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn start_while_running_is_refused_and_a_reset_during_an_episode_fails_it_clearly() {
+    const DOMAIN: u16 = 64;
+    let mut nodes = Nodes::new("robustness_episode_services", DOMAIN).unwrap();
+    spawn_all(&mut nodes);
+    let episodes = Episodes::new(DOMAIN, "robustness_episode_services");
+    let mut node = NodeHandle::<NoParams>::with_context(
+        &context(DOMAIN).unwrap(),
+        "robustness_resetter",
+        &RosArgs::default(),
+    )
+    .unwrap();
+    let reset_scene = node
+        .client::<ResetScene>("/camera_sim/reset_scene")
+        .unwrap();
+
+    // The longest of a few in-process episodes, so the reset lands inside it.
+    let (object, seed, policy) = [
+        ("drill", 3u64, "heuristic"),
+        ("bowl", 5, "heuristic"),
+        ("square_prism", 2, "random"),
+    ]
+    .into_iter()
+    .max_by_key(|(o, s, p)| in_process(o, *s, p).steps)
+    .unwrap();
+    let want = in_process(object, seed, policy);
+    assert!(want.steps >= 2, "{object} {seed}: {want:?}");
+
+    let asked = Time::now();
+    let reply = episodes.start(object, seed, policy).await;
+    assert!(reply.accepted, "{}", reply.reason);
+    let again = episodes.start("glass", 1, "heuristic").await;
+    assert!(!again.accepted, "a second episode was accepted");
+    assert_eq!(again.reason, "an episode is already running");
+    let other = ResetSceneRequest {
+        object: "glass".into(),
+        seed: 8,
+    };
+    let r = node
+        .call(&reset_scene, other, Duration::from_secs(10))
+        .await
+        .unwrap();
+    assert!(r.success, "{}", r.reason);
+    let got = episodes
+        .result(object, seed, asked, Duration::from_secs(30))
+        .await;
+    assert!(!got.success, "the episode ignored the reset: {got:?}");
+    assert!(got.reason.contains("no fused clouds newer than"), "{got:?}");
+    nodes
+        .wait_for_log(
+            "camera_sim",
+            "the scene was reset since; step ignored",
+            Duration::from_secs(5),
+        )
+        .unwrap();
+
+    // The next episode runs as in-process.
+    let (object, seed, policy) = ("drill", 3, "heuristic");
+    episodes
+        .run_and_compare(object, seed, policy, &in_process(object, seed, policy))
+        .await;
+    assert!(nodes.all_running());
+}
