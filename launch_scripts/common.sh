@@ -29,6 +29,10 @@ start_nodes() {
   for n in "${NODES[@]}"; do
     "$BIN/$n" --ros-args --params-file "$PARAMS" >"$LOGS/$n.log" 2>&1 &
     PIDS+=("$!")
+    # Staggered: RustDDS participants that start in the same instant are sometimes
+    # not discovered by an already-running Fast DDS peer (a ros2 daemon, RViz) in
+    # LOCALHOST mode; 0.3 s apart they always were in our tests.
+    sleep 0.3
   done
 }
 

@@ -18,7 +18,8 @@
 # Writes results/rclpy_delivery/<date>.json and .md.
 # Env: RD_SECONDS (default 10), RD_DOMAIN (default: a free-looking id in 150..229),
 #      RD_DATE (default today), RD_UDP_CASE (default 1; 0 skips the UDP-only case),
-#      RD_SIZES (default "640x480 320x240"), RD_DIAG (default 1; 0 skips rust->rclpy/rcvbuf).
+#      RD_SIZES (default "640x480 320x240"), RD_CAMERA_SIM (default
+#      target/release/camera_sim; e.g. one built against a patched RustDDS), RD_DIAG (default 1; 0 skips rust->rclpy/rcvbuf).
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -28,11 +29,12 @@ DATE="${RD_DATE:-$(date +%F)}"
 SIZES="${RD_SIZES:-640x480 320x240}"
 UDP_CASE="${RD_UDP_CASE:-1}"
 DIAG="${RD_DIAG:-1}"
+CAMERA_SIM="${RD_CAMERA_SIM:-target/release/camera_sim}"
 OUT="$ROOT/results/rclpy_delivery"
 WORK="$ROOT/target/rclpy_delivery-work"
 mkdir -p "$OUT" "$WORK"
 
-[ -x target/release/camera_sim ] || cargo build --release --bins
+[ -x "$CAMERA_SIM" ] || cargo build --release --bins
 bash tests/setup_ros_env.sh >/dev/null
 # shellcheck disable=SC1091
 . .venv-ros/env.sh
@@ -104,7 +106,7 @@ for size in $SIZES; do
     # camera_sim's intrinsics scaled from the 640x480 defaults of params/vantage.yaml.
     read -r fx fy cx cy < <(python -c "s=$w/640; print(462.0*s, 462.0*s, 319.5*s, 239.5*s)")
     # (a) rust -> rclpy
-    target/release/camera_sim --ros-args -p publish_rate_hz:=30.0 \
+    "$CAMERA_SIM" --ros-args -p publish_rate_hz:=30.0 \
         -p "camera.intrinsics.width:=$w" -p "camera.intrinsics.height:=$h" \
         -p "camera.intrinsics.fx:=$fx" -p "camera.intrinsics.fy:=$fy" \
         -p "camera.intrinsics.cx:=$cx" -p "camera.intrinsics.cy:=$cy" \
@@ -128,9 +130,9 @@ for size in $SIZES; do
     done
 done
 
-python - "$WORK" "$OUT" "$DATE" "$DOMAIN" "$SECS" "$SIZES" <<'EOF'
+python - "$WORK" "$OUT" "$DATE" "$DOMAIN" "$SECS" "$SIZES" "$CAMERA_SIM" <<'EOF'
 import json, os, platform, subprocess, sys
-work, out, date, domain, secs, sizes = sys.argv[1:7]
+work, out, date, domain, secs, sizes, camera_sim = sys.argv[1:8]
 def load(tag):
     try:
         return json.load(open(os.path.join(work, tag + ".json")))
@@ -195,12 +197,12 @@ meta = {"date": date, "commit": commit, "domain": int(domain), "seconds_per_case
         "kernel": platform.release(),
         "sysctl": {k: open(f"/proc/sys/net/core/{k}").read().strip() for k in ("rmem_default", "rmem_max", "wmem_default", "wmem_max")},
         "qos": "best effort, keep last 5, volatile", "subscriber": "rclpy raw=True, rmw_fastrtps_cpp (Jazzy)",
-        "command": "bash benches/rclpy_delivery/run.sh"}
+        "camera_sim": camera_sim, "command": "bash benches/rclpy_delivery/run.sh"}
 json.dump({"meta": meta, "cases": rows}, open(os.path.join(out, f"{date}.json"), "w"), indent=2)
 with open(os.path.join(out, f"{date}.md"), "w") as fh:
     fh.write(f"# rclpy delivery of /camera/depth/points, {date}\n\n")
     fh.write(f"`bash benches/rclpy_delivery/run.sh` (commit {commit}, domain {domain}, {secs} s per case, "
-             f"load {' '.join(meta['loadavg'])}). Subscriber: rclpy raw=True, sensor-data QoS.\n\n```\n")
+             f"load {' '.join(meta['loadavg'])}, publisher binary `{camera_sim}`). Subscriber: rclpy raw=True, sensor-data QoS.\n\n```\n")
     fh.write("\n".join(lines) + "\n```\n")
 print(f"== wrote {out}/{date}.json and .md")
 EOF

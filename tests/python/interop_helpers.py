@@ -24,29 +24,14 @@ from typing import Dict, List, Sequence, Tuple
 # the burst of fragments overflows it and nearly every cloud is lost (measured: 1 of
 # ~45 at 5 Hz; 50 of 50 with a 4 MB buffer). This is the DDS tuning the ROS 2 docs
 # recommend for large messages; the test peer uses it unless the caller configured Fast
-# DDS. test_interop_camera.py::test_stock_fastdds_subscriber_receives_camera_clouds
-# checks the stock configuration separately, in a subprocess.
+# DDS. test_interop_camera.py::test_fastdds_subscriber_receives_camera_clouds measures
+# the stock configuration and checks this one, each in a subprocess.
 #
 # Fast DDS reads the profiles file when the process creates its first participant, so
 # this must run before any rclpy.init: importing this module at collection does that.
-LARGE_DATA_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <transport_descriptors>
-    <transport_descriptor>
-      <transport_id>vantage_udp_large_buffers</transport_id>
-      <type>UDPv4</type>
-      <receiveBufferSize>4194304</receiveBufferSize>
-      <sendBufferSize>4194304</sendBufferSize>
-    </transport_descriptor>
-  </transport_descriptors>
-  <participant profile_name="vantage_interop_tests" is_default_profile="true">
-    <rtps>
-      <userTransports><transport_id>vantage_udp_large_buffers</transport_id></userTransports>
-      <useBuiltinTransports>false</useBuiltinTransports>
-    </rtps>
-  </participant>
-</profiles>
-"""
+REPO = Path(__file__).resolve().parents[2]
+# The same profile users are told to load (README, "Large clouds and the stock tools").
+LARGE_DATA_PROFILE = (REPO / "params" / "fastdds_large_data.xml").read_text()
 PROFILE_VARS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
 if not any(os.environ.get(v) for v in PROFILE_VARS):
     _profile = Path(tempfile.gettempdir()) / f"vantage_fastdds_large_data_{os.getuid()}.xml"

@@ -276,6 +276,10 @@ def test_recorded_episode(start_nodes, rclpy_node, rclpy_executor, tmp_path):
     nodes = start_nodes(names)
 
     nodes.wait_in_graph(rclpy_executor, rclpy_node, timeout=60.0, names=names + ["bag_recorder"])
+    # The graph shows the nodes before the recorder's readers have matched every
+    # publisher (endpoint discovery lags participant discovery); the first view's
+    # volatile /stitcher/* samples would be lost, so let endpoint discovery settle.
+    time.sleep(2.0)
     ctl = subprocess.run(
         [str(BIN / "vantage_ctl"), "start-episode", "--object", object_, "--seed", str(seed),
          "--policy", policy, "--timeout", "120"],

@@ -9,7 +9,6 @@
 
 mod robustness;
 
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use grasp_synthesizer::{GraspService, GraspSynthesizerParams};
@@ -28,22 +27,22 @@ use vantage_ros::{NoParams, NodeHandle, RosArgs};
 const CLIENTS: usize = 8;
 const CALLS: usize = 100;
 
-/// The surface of a 4 cm box (5 mm grid) at `(x, 0, 0.02)`: graspable, and cheap.
-fn box_cloud(x: f32) -> PointCloud2 {
+/// The surface of a cube of edge `edge` (9 x 9 points a face) at `(x, 0, edge / 2)`.
+fn box_cloud(x: f32, edge: f32) -> PointCloud2 {
     let mut pts = Vec::new();
-    let n = 9;
-    let at = |i: usize| -0.02 + 0.005 * i as f32;
-    for i in 0..n {
-        for j in 0..n {
+    let h = 0.5 * edge;
+    let at = |i: usize| -h + edge * i as f32 / 8.0;
+    for i in 0..9 {
+        for j in 0..9 {
             for (a, b, c) in [
-                (at(i), at(j), -0.02),
-                (at(i), at(j), 0.02),
-                (at(i), -0.02, at(j)),
-                (at(i), 0.02, at(j)),
-                (-0.02, at(i), at(j)),
-                (0.02, at(i), at(j)),
+                (at(i), at(j), -h),
+                (at(i), at(j), h),
+                (at(i), -h, at(j)),
+                (at(i), h, at(j)),
+                (-h, at(i), at(j)),
+                (h, at(i), at(j)),
             ] {
-                pts.push(Point::new(x + a, b, 0.021 + c));
+                pts.push(Point::new(x + a, b, h + 0.001 + c));
             }
         }
     }
@@ -51,12 +50,15 @@ fn box_cloud(x: f32) -> PointCloud2 {
     encode_cloud(header, &Cloud::from_points_lossy(pts)).unwrap()
 }
 
-/// Request `k` of the load test: one of 8 objects, one of 3 thresholds.
-fn request(k: usize) -> SynthesizeGraspRequest {
+/// A load-test request about object `object` (0..8, placed apart) of kind `kind`: a
+/// 4 cm cube without and with a quality threshold, or a 12 cm cube wider than the
+/// gripper opens (no grasp: a reason).
+fn request(object: usize, kind: usize) -> SynthesizeGraspRequest {
+    let x = 0.01 * object as f32;
     SynthesizeGraspRequest {
         use_latest: false,
-        object_points: box_cloud(0.01 * (k % CLIENTS) as f32),
-        quality_threshold: [0.0, 100.0, 179.5][k % 3],
+        object_points: box_cloud(x, [0.04, 0.04, 0.12][kind]),
+        quality_threshold: [0.0, 120.0, 0.0][kind],
         ..Default::default()
     }
 }
@@ -73,16 +75,42 @@ async fn synthesize_grasp_rejects_bad_clouds_and_serves_8_concurrent_clients() {
     let mut nodes = Nodes::new("robustness_services", DOMAIN).unwrap();
     nodes.spawn("grasp_synthesizer", &[]).unwrap();
     nodes.wait_for_logs(" up", Duration::from_secs(30)).unwrap();
-    let ctx = context(DOMAIN).unwrap();
-    let mut node =
-        NodeHandle::<NoParams>::with_context(&ctx, "robustness_services", &RosArgs::default())
-            .unwrap();
-    let clients: Vec<_> = (0..CLIENTS)
-        .map(|_| node.client::<SynthesizeGrasp>("/synthesize_grasp").unwrap())
+    // One DDS participant per client, as separate processes would be: several clients
+    // of one service in one participant get no replies (RustDDS / ros2-client).
+    let contexts: Vec<_> = (0..CLIENTS).map(|_| context(DOMAIN).unwrap()).collect();
+    let mut client_nodes: Vec<_> = contexts
+        .iter()
+        .enumerate()
+        .map(|(c, ctx)| {
+            let name = format!("robustness_client_{c}");
+            NodeHandle::<NoParams>::with_context(ctx, &name, &RosArgs::default()).unwrap()
+        })
+        .collect();
+    let clients: Vec<_> = client_nodes
+        .iter_mut()
+        .map(|n| n.client::<SynthesizeGrasp>("/synthesize_grasp").unwrap())
         .collect();
 
+    // A request sent just after discovery can be lost (the server has not matched the
+    // new client yet: ros2-client's wait_for_service only waits for this side): warm
+    // every client up with an idempotent request, retried.
+    for (n, c) in client_nodes.iter().zip(&clients) {
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while n
+            .call(c, SynthesizeGraspRequest::default(), Duration::from_secs(1))
+            .await
+            .is_err()
+        {
+            assert!(
+                Instant::now() < deadline,
+                "{}: no reply within 20 s",
+                n.name()
+            );
+        }
+    }
+
     // Empty and malformed requests: a reason each, and the service keeps answering.
-    let good = box_cloud(0.0);
+    let good = box_cloud(0.0, 0.04);
     let mut camera = good.clone();
     camera.header.frame_id = "camera_depth_optical_frame".into();
     let bad = [
@@ -135,14 +163,14 @@ async fn synthesize_grasp_rejects_bad_clouds_and_serves_8_concurrent_clients() {
     ];
     let service = GraspService::new(GraspSynthesizerParams::default());
     for (req, want) in bad {
-        let r = node
+        let r = client_nodes[0]
             .call(&clients[0], req.clone(), Duration::from_secs(30))
             .await
             .unwrap();
         assert!(!r.success && r.reason.starts_with(want), "{want}: {r:?}");
         // Still answering, and right: a good request gets the in-process answer.
-        let ok = request(1);
-        let r = node
+        let ok = request(1, 0);
+        let r = client_nodes[0]
             .call(&clients[0], ok.clone(), Duration::from_secs(30))
             .await
             .unwrap();
@@ -150,33 +178,36 @@ async fn synthesize_grasp_rejects_bad_clouds_and_serves_8_concurrent_clients() {
         assert_eq!(unstamped(r), unstamped(expected), "after {want}");
     }
 
-    // Load: every client makes CALLS calls, in turn through the request kinds.
-    let expected: Vec<SynthesizeGraspResponse> = (0..CLIENTS * 3)
-        .map(|k| unstamped(service.handle(&request(k), Time::default()).response))
+    // Load: client c asks about object c, cycling through the thresholds; every reply
+    // must be the in-process answer to that very request.
+    let expected: Vec<Vec<SynthesizeGraspResponse>> = (0..CLIENTS)
+        .map(|c| {
+            (0..3)
+                .map(|t| unstamped(service.handle(&request(c, t), Time::default()).response))
+                .collect()
+        })
         .collect();
+    let all = expected.iter().flatten();
     assert!(
-        expected.iter().any(|r| r.success) && expected.iter().any(|r| !r.success),
-        "the load mixes good grasps and failures"
+        all.clone().any(|r| r.success) && all.clone().any(|r| !r.success),
+        "the load mixes good grasps and failures: {:?}",
+        all.clone()
+            .map(|r| (r.success, r.grasp.quality, &r.reason))
+            .collect::<Vec<_>>()
     );
-    let node = Arc::new(node);
     let t0 = Instant::now();
     let mut tasks = tokio::task::JoinSet::new();
-    for (c, client) in clients.into_iter().enumerate() {
-        let node = Arc::clone(&node);
-        let expected = expected.clone();
+    for (c, ((client, node), want)) in clients
+        .into_iter()
+        .zip(client_nodes)
+        .zip(expected)
+        .enumerate()
+    {
         tasks.spawn(async move {
             let mut wrong = Vec::new();
             for i in 0..CALLS {
-                // Client c's i-th call: object c, threshold i % 3 (k = c + 8 * (i % 3)).
-                let k = c + CLIENTS * (i % 3);
-                let req = request(k);
-                assert_eq!(req, request(k));
-                let req = SynthesizeGraspRequest {
-                    quality_threshold: request(i % 3 * CLIENTS).quality_threshold,
-                    ..request(c)
-                };
-                let want = &expected[c + CLIENTS * (i % 3)];
-                let _ = k;
+                let req = request(c, i % 3);
+                let want = &want[i % 3];
                 match node.call(&client, req, Duration::from_secs(30)).await {
                     Ok(r) if unstamped(r.clone()) == *want => {}
                     Ok(r) => wrong.push(format!("client {c} call {i}: {r:?}, want {want:?}")),

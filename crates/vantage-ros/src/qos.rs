@@ -40,10 +40,11 @@ pub fn tf_static() -> QosProfile {
     transient_local()
 }
 
-/// Services (requests and replies): the rmw services default, reliable, volatile, keep
-/// last 10.
+/// Services (requests and replies): reliable, volatile, keep last 100. rmw's default
+/// is keep last 10; a deeper history keeps requests of many concurrent clients from
+/// being overwritten before the server takes them.
 pub fn services() -> QosProfile {
-    default()
+    base(RELIABLE, Durability::Volatile, 100)
 }
 
 #[cfg(test)]
