@@ -37,6 +37,7 @@ stitcher:
     camera_frame: camera_depth_optical_frame  # the only frame accepted on /camera/depth/points
     max_points: 4000000                       # larger clouds are rejected before decoding
     tf_wait_s: 0.5                            # how long a cloud waits for its transform
+    max_range: 3.0                            # points deeper than this (m, optical z) are dropped
     stitch:
       voxel: 0.0075          # voxel edge of the fused cloud
       table:

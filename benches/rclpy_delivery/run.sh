@@ -197,7 +197,7 @@ meta = {"date": date, "commit": commit, "domain": int(domain), "seconds_per_case
         "kernel": platform.release(),
         "sysctl": {k: open(f"/proc/sys/net/core/{k}").read().strip() for k in ("rmem_default", "rmem_max", "wmem_default", "wmem_max")},
         "qos": "best effort, keep last 5, volatile", "subscriber": "rclpy raw=True, rmw_fastrtps_cpp (Jazzy)",
-        "camera_sim": camera_sim, "command": "bash benches/rclpy_delivery/run.sh"}
+        "camera_sim": camera_sim, "rd_pace_us": os.environ.get("RD_PACE_US"), "command": "bash benches/rclpy_delivery/run.sh"}
 json.dump({"meta": meta, "cases": rows}, open(os.path.join(out, f"{date}.json"), "w"), indent=2)
 with open(os.path.join(out, f"{date}.md"), "w") as fh:
     fh.write(f"# rclpy delivery of /camera/depth/points, {date}\n\n")

@@ -275,7 +275,7 @@ impl CameraSim {
     /// assert!(reply.success, "{}", reply.reason);
     /// let view = view.unwrap();
     /// assert_eq!((view.cloud.width, view.cloud.height), (640, 480));
-    /// assert_eq!(view.cloud.header, view.tf.transforms[0].header);
+    /// assert_eq!(view.cloud.header.stamp, view.tf.transforms[0].header.stamp);
     /// ```
     pub fn new(params: CameraSimParams) -> Result<Self, CameraSimError> {
         let (robot, urdf_text) = if params.urdf.is_empty() {

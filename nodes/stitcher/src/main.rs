@@ -93,6 +93,9 @@ async fn run() -> anyhow::Result<()> {
             }
             msg = clouds.async_take() => match msg {
                 Ok((cloud, _)) => {
+                    while let Ok(Some((m, _))) = tf.take() {
+                        for e in stitcher.on_tf(&m, false) { log.error(&format!("/tf: {e}")); }
+                    }
                     if let Err(e) = stitcher.on_cloud(&cloud, Instant::now()) {
                         log.error(&e.to_string());
                     }
@@ -103,6 +106,12 @@ async fn run() -> anyhow::Result<()> {
             msg = tf.async_take() => match msg {
                 Ok((m, _)) => {
                     for e in stitcher.on_tf(&m, false) { log.error(&format!("/tf: {e}")); }
+                    // Take every /tf already queued before fusing: one message per
+                    // (slow) fusion lets /tf fall ever further behind a 30 Hz camera,
+                    // and every cloud then times out waiting for its transform.
+                    while let Ok(Some((m, _))) = tf.take() {
+                        for e in stitcher.on_tf(&m, false) { log.error(&format!("/tf: {e}")); }
+                    }
                     out.send(&mut stitcher, &log);
                 }
                 Err(e) => log.error(&format!("/tf: {e}")),

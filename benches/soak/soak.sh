@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# Soak benchmark (on demand, not in CI): the four nodes with the camera re-publishing
+# its 640x480 view at 30 Hz for N minutes; samples every node's resident memory (VmRSS
+# from /proc/<pid>/status) every 5 s and checks that none grows by more than the bound
+# after a 30 s warm-up.
+#
+# Usage: benches/soak/soak.sh [minutes (default 10)] [bound-MB (default 32)]
+#   env: ROS_DOMAIN_ID (default 90), SOAK_OUT (default out/soak)
+# Output: $SOAK_OUT/rss.csv (seconds,node,rss_kB), node logs, and a summary table;
+# exit 1 if a node died or grew beyond the bound.
+set -euo pipefail
+repo=$(cd "$(dirname "$0")/../.." && pwd)
+cd "$repo"
+minutes=${1:-10}
+bound_mb=${2:-32}
+out=${SOAK_OUT:-out/soak}
+export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-90}
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+nodes=(camera_sim stitcher grasp_synthesizer viewpoint_policy)
+
+cargo build --release --locked -p camera_sim -p stitcher -p grasp_synthesizer -p viewpoint_policy --bins
+mkdir -p "$out"
+declare -A pid
+cleanup() {
+    for n in "${nodes[@]}"; do
+        [ -n "${pid[$n]:-}" ] && kill -TERM "${pid[$n]}" 2>/dev/null || true
+    done
+    wait 2>/dev/null || true
+}
+trap cleanup EXIT INT TERM
+for n in "${nodes[@]}"; do
+    args=()
+    [ "$n" = camera_sim ] && args=(-p publish_rate_hz:=30.0)
+    "target/release/$n" --ros-args "${args[@]}" 2> "$out/$n.log" &
+    pid[$n]=$!
+done
+
+rss() { awk '/^VmRSS:/ {print $2}' "/proc/$1/status" 2>/dev/null || echo 0; }
+echo "seconds,node,rss_kB" > "$out/rss.csv"
+start=$(date +%s)
+end=$((start + minutes * 60))
+while [ "$(date +%s)" -lt "$end" ]; do
+    t=$(( $(date +%s) - start ))
+    for n in "${nodes[@]}"; do
+        if ! kill -0 "${pid[$n]}" 2>/dev/null; then
+            echo "FAIL: $n died at ${t}s; its log: $out/$n.log" >&2
+            exit 1
+        fi
+        echo "$t,$n,$(rss "${pid[$n]}")" >> "$out/rss.csv"
+    done
+    sleep 5
+done
+echo
+echo "soak: ${minutes} min, camera at 30 Hz; RSS after the 30 s warm-up -> end (bound +${bound_mb} MB)"
+status=0
+for n in "${nodes[@]}"; do
+    read -r first last max < <(awk -F, -v n="$n" '$2==n && $1>=30 {if (!f) f=$3; l=$3; if ($3>m) m=$3} END {print f+0, l+0, m+0}' "$out/rss.csv")
+    growth=$(( (last - first) / 1024 ))
+    printf '  %-18s %7d kB -> %7d kB (max %7d kB): %+d MB\n' "$n" "$first" "$last" "$max" "$growth"
+    if [ $(( (max - first) / 1024 )) -gt "$bound_mb" ]; then
+        echo "  FAIL: $n grew beyond ${bound_mb} MB" >&2
+        status=1
+    fi
+done
+errors=$(grep -c "ERROR" "$out"/*.log | paste -sd' ' || true)
+echo "  error lines per log: $errors"
+exit $status
