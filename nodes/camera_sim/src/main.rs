@@ -69,6 +69,10 @@ async fn run() -> anyhow::Result<()> {
     };
     let steps = node.subscription::<ViewsphereStep>("/viewsphere/step", qos::default())?;
     let server = node.server::<ResetScene>("~/reset_scene")?;
+    // `ros2 param set` takes effect at the next reset_scene (the current scene and
+    // arm pose stay consistent until then).
+    let mut param_updates = node.params_watch();
+    let mut next_sim: Option<CameraSim> = None;
 
     let (desc, statics) = sim.static_messages(Time::now())?;
     description
@@ -111,11 +115,39 @@ async fn run() -> anyhow::Result<()> {
                 log.info(&format!("shutting down ({sig:?})"));
                 return Ok(());
             }
+            changed = param_updates.changed() => {
+                if changed.is_err() {
+                    continue;
+                }
+                let new = param_updates.borrow_and_update().clone();
+                match CameraSim::new(new) {
+                    Ok(s) => {
+                        next_sim = Some(s);
+                        log.info("parameters updated; they apply at the next reset_scene");
+                    }
+                    Err(e) => log.error(&format!("parameter update ignored: {e}")),
+                }
+            }
             req = server.async_receive_request() => {
                 let (id, req) = match req {
                     Ok(r) => r,
                     Err(e) => { log.error(&format!("reset_scene request: {e}")); continue; }
                 };
+                if let Some(new) = next_sim.take() {
+                    sim = new;
+                    match sim.static_messages(Time::now()) {
+                        Ok((desc, statics)) => {
+                            let errors = [
+                                description.publish(desc).err().map(|e| e.to_string()),
+                                tf_static.publish(statics).err().map(|e| e.to_string()),
+                            ];
+                            for e in errors.into_iter().flatten() {
+                                log.error(&format!("publish static messages: {e}"));
+                            }
+                        }
+                        Err(e) => log.error(&format!("static messages: {e}")),
+                    }
+                }
                 let (reply, view) = sim.reset(&req, Time::now());
                 if reply.success {
                     log.info(&format!("reset: {} seed {}", if req.object.is_empty() { &params.object } else { &req.object }, req.seed));

@@ -307,6 +307,30 @@ impl StitcherNode {
         self.pending.len()
     }
 
+    /// A `ros2 param set`: checks the new parameters and, if they are valid, starts a
+    /// new fusion with them (as a reset does; the TF buffer stays). Invalid ones are
+    /// an error and change nothing.
+    ///
+    /// ```
+    /// use stitcher::{StitcherNode, StitcherParams};
+    /// let mut node = StitcherNode::new(StitcherParams::default()).unwrap();
+    /// let mut p = StitcherParams::default();
+    /// p.stitch.voxel = 0.01;
+    /// node.set_params(p).unwrap();
+    /// assert_eq!(node.params().stitch.voxel, 0.01);
+    /// let mut bad = StitcherParams::default();
+    /// bad.stitch.voxel = -1.0;
+    /// assert!(node.set_params(bad).is_err());
+    /// assert_eq!(node.params().stitch.voxel, 0.01);
+    /// ```
+    pub fn set_params(&mut self, params: StitcherParams) -> Result<(), StitcherError> {
+        let fresh = Self::new(params)?;
+        self.params = fresh.params;
+        self.stitcher = fresh.stitcher;
+        self.pending.clear();
+        Ok(())
+    }
+
     /// `/stitcher/reset`: forgets every view and every waiting cloud (the TF buffer
     /// stays: the arm has not moved).
     pub fn reset(&mut self) {

@@ -79,6 +79,8 @@ async fn run() -> anyhow::Result<()> {
         unexplored: node.publisher("/stitcher/unexplored_points", qos::reliable_keep_last(1))?,
     };
     let reset = node.server::<Trigger>("~/reset")?;
+    // `ros2 param set` starts a new fusion with the new parameters.
+    let mut param_updates = node.params_watch();
     log.info("stitcher up");
 
     let mut ticker = tokio::time::interval(Duration::from_millis(50));
@@ -90,6 +92,16 @@ async fn run() -> anyhow::Result<()> {
             sig = &mut shutdown => {
                 log.info(&format!("shutting down ({sig:?})"));
                 return Ok(());
+            }
+            changed = param_updates.changed() => {
+                if changed.is_err() {
+                    continue;
+                }
+                let new = param_updates.borrow_and_update().clone();
+                match stitcher.set_params(new) {
+                    Ok(()) => log.info("parameters updated; fusion restarted"),
+                    Err(e) => log.error(&format!("parameter update ignored: {e}")),
+                }
             }
             msg = clouds.async_take() => match msg {
                 Ok((cloud, _)) => {
