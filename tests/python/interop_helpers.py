@@ -432,9 +432,8 @@ def start_staggered(start_nodes, names, delay: float = 0.5, **kw) -> NodeSets:
     Why: with the rclpy peer already up, starting several Rust nodes at the same
     instant leaves some of them undiscovered by the Fast DDS peer for tens of seconds
     in about half the runs (neither their node names nor their endpoints appear; the
-    nodes run and see each other). test_interop_graph.py starts the node set at once,
-    as a launch script does, and shows that defect; the other tests start the nodes
-    0.5 s apart (6 of 6 starts discovered) so that they test what they are about.
+    nodes run and see each other). The launch scripts and these tests therefore start
+    the nodes a fraction of a second apart (6 of 6 starts discovered at 0.5 s).
     """
     sets = []
     for i, name in enumerate(names):

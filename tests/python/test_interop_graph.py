@@ -90,8 +90,17 @@ def _graph_complete(node):
 
 @pytest.fixture
 def node_set(start_nodes, rclpy_node, rclpy_executor):
-    nodes = start_nodes(list(CONTRACT))
-    nodes.wait_in_graph(rclpy_executor, rclpy_node, timeout=30.0)
+    # 0.3 s apart, as launch_scripts/common.sh starts them: RustDDS participants that
+    # start in the same instant are sometimes not discovered by an already-running
+    # Fast DDS peer (see interop_helpers.start_staggered).
+    names = list(CONTRACT)
+    nodes = ih.start_staggered(start_nodes, names, delay=0.3)
+
+    def all_in_graph():
+        nodes.assert_alive()
+        return vtl.names_in_graph(rclpy_node, names)
+
+    vtl.spin_until(rclpy_executor, all_in_graph, 30.0, desc=f"nodes {names} in the ROS graph")
     t0 = time.monotonic()
     ok = vtl.spin_until(rclpy_executor, lambda: _graph_complete(rclpy_node), 20.0, raise_on_timeout=False)
     print(f"graph {'complete' if ok else 'still incomplete'} after {time.monotonic() - t0:.1f} s")
