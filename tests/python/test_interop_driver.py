@@ -118,6 +118,18 @@ def test_rclpy_driver_drives_stitcher_and_grasp_synthesizer(start_nodes, rclpy_n
 
     client = n.create_client(SynthesizeGrasp, "/synthesize_grasp")
     resp = vtl.call_service(ex, client, SynthesizeGrasp.Request(use_latest=True), timeout=30.0)
+    # The fused topics are volatile: if the grasp synthesizer's reader matched the
+    # stitcher only after the last view was fused (endpoint discovery between the two
+    # Rust nodes can lag), it has nothing yet. The driver then streams the last view
+    # again, as a camera would, and the stitcher re-publishes the (identical) fusion.
+    deadline = time.monotonic() + 20.0
+    while not resp.success and resp.reason == "no fused clouds received yet":
+        assert time.monotonic() < deadline, "the grasp synthesizer never received the stitcher's clouds"
+        stamp = _now()
+        tf_pub.publish(TFMessage(transforms=[_tf("driver_base", ih.CAMERA_FRAME, base_from_cam, stamp)]))
+        cloud_pub.publish(ih.organized_cloud(cam_pts, ih.CAMERA_FRAME, stamp))
+        vtl.spin_until(ex, lambda: False, 0.5, raise_on_timeout=False)
+        resp = vtl.call_service(ex, client, SynthesizeGrasp.Request(use_latest=True), timeout=30.0)
     nodes.assert_alive()
     assert resp.success, f"no grasp from the driver's views: {resp.reason!r} (quality {resp.grasp.quality:.1f})"
     desc = ih.check_grasp_on_box(resp.grasp, BOX, BOX_XY, BOX_YAW, threshold=150.0, tol=0.006)
