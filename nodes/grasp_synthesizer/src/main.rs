@@ -40,6 +40,9 @@ async fn run() -> anyhow::Result<()> {
     let server = node.server::<SynthesizeGrasp>("/synthesize_grasp")?;
     // `ros2 param set` takes effect on the next request.
     let mut param_updates = node.params_watch();
+    param_updates.borrow_and_update(); // start-up values are not an update
+    // Off once the parameter server is gone, or the branch would spin.
+    let mut params_live = true;
     log.info("grasp_synthesizer up");
 
     let shutdown = shutdown_signal();
@@ -50,8 +53,9 @@ async fn run() -> anyhow::Result<()> {
                 log.info(&format!("shutting down ({sig:?})"));
                 return Ok(());
             }
-            changed = param_updates.changed() => {
+            changed = param_updates.changed(), if params_live => {
                 if changed.is_err() {
+                    params_live = false;
                     continue;
                 }
                 let new = param_updates.borrow_and_update().clone();
