@@ -227,6 +227,14 @@ impl<P: NodeParams> NodeHandle<P> {
         self.rx.clone()
     }
 
+    /// The parameter changes made from now on through the parameter services
+    /// (`ros2 param set`), for a node's event loop.
+    pub fn param_updates(&self) -> ParamUpdates<P> {
+        let mut rx = self.rx.clone();
+        rx.borrow_and_update(); // the current values are not an update
+        ParamUpdates { rx }
+    }
+
     /// The parameter tree as YAML (for logging the effective configuration).
     pub fn params_yaml(&self) -> String {
         let state = self.params.lock().unwrap_or_else(PoisonError::into_inner);
@@ -382,5 +390,22 @@ fn name_reason(e: &ros2_client::names::NameError) -> &'static str {
         ros2_client::names::NameError::Empty => "empty name",
         ros2_client::names::NameError::BadChar(_) => "bad character",
         ros2_client::names::NameError::BadSlash(..) => "misplaced `/`",
+    }
+}
+
+/// Parameter changes of a node, see [`NodeHandle::param_updates`].
+#[derive(Debug)]
+pub struct ParamUpdates<P> {
+    rx: watch::Receiver<P>,
+}
+
+impl<P: Clone> ParamUpdates<P> {
+    /// The next changed parameters. Pends forever once the parameter server is gone,
+    /// so a `select!` branch on it never spins.
+    pub async fn changed(&mut self) -> P {
+        if self.rx.changed().await.is_err() {
+            std::future::pending::<()>().await;
+        }
+        self.rx.borrow_and_update().clone()
     }
 }

@@ -71,10 +71,7 @@ async fn run() -> anyhow::Result<()> {
     let server = node.server::<ResetScene>("~/reset_scene")?;
     // `ros2 param set` takes effect at the next reset_scene (the current scene and
     // arm pose stay consistent until then).
-    let mut param_updates = node.params_watch();
-    param_updates.borrow_and_update(); // start-up values are not an update
-    // Off once the parameter server is gone, or the branch would spin.
-    let mut params_live = true;
+    let mut param_updates = node.param_updates();
     let mut next_sim: Option<CameraSim> = None;
 
     let (desc, statics) = sim.static_messages(Time::now())?;
@@ -118,12 +115,7 @@ async fn run() -> anyhow::Result<()> {
                 log.info(&format!("shutting down ({sig:?})"));
                 return Ok(());
             }
-            changed = param_updates.changed(), if params_live => {
-                if changed.is_err() {
-                    params_live = false;
-                    continue;
-                }
-                let new = param_updates.borrow_and_update().clone();
+            new = param_updates.changed() => {
                 match CameraSim::new(new) {
                     Ok(s) => {
                         next_sim = Some(s);

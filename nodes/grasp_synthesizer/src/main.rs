@@ -39,10 +39,7 @@ async fn run() -> anyhow::Result<()> {
     let markers = node.publisher::<MarkerArray>("/grasp_markers", qos::default())?;
     let server = node.server::<SynthesizeGrasp>("/synthesize_grasp")?;
     // `ros2 param set` takes effect on the next request.
-    let mut param_updates = node.params_watch();
-    param_updates.borrow_and_update(); // start-up values are not an update
-    // Off once the parameter server is gone, or the branch would spin.
-    let mut params_live = true;
+    let mut param_updates = node.param_updates();
     log.info("grasp_synthesizer up");
 
     let shutdown = shutdown_signal();
@@ -53,12 +50,7 @@ async fn run() -> anyhow::Result<()> {
                 log.info(&format!("shutting down ({sig:?})"));
                 return Ok(());
             }
-            changed = param_updates.changed(), if params_live => {
-                if changed.is_err() {
-                    params_live = false;
-                    continue;
-                }
-                let new = param_updates.borrow_and_update().clone();
+            new = param_updates.changed() => {
                 match new.validate() {
                     Ok(()) => {
                         service.set_params(new);

@@ -80,10 +80,7 @@ async fn run() -> anyhow::Result<()> {
     };
     let reset = node.server::<Trigger>("~/reset")?;
     // `ros2 param set` starts a new fusion with the new parameters.
-    let mut param_updates = node.params_watch();
-    param_updates.borrow_and_update(); // start-up values are not an update
-    // Off once the parameter server is gone, or the branch would spin.
-    let mut params_live = true;
+    let mut param_updates = node.param_updates();
     log.info("stitcher up");
 
     let mut ticker = tokio::time::interval(Duration::from_millis(50));
@@ -96,12 +93,7 @@ async fn run() -> anyhow::Result<()> {
                 log.info(&format!("shutting down ({sig:?})"));
                 return Ok(());
             }
-            changed = param_updates.changed(), if params_live => {
-                if changed.is_err() {
-                    params_live = false;
-                    continue;
-                }
-                let new = param_updates.borrow_and_update().clone();
+            new = param_updates.changed() => {
                 match stitcher.set_params(new) {
                     Ok(()) => log.info("parameters updated; fusion restarted"),
                     Err(e) => log.error(&format!("parameter update ignored: {e}")),
