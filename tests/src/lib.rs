@@ -36,6 +36,7 @@ pub fn context(domain_id: u16) -> anyhow::Result<Context> {
     Ok(DdsSettings {
         domain_id,
         range: DiscoveryRange::Localhost,
+        send_rate_mbps: vantage_ros::context::DEFAULT_SEND_RATE_MBPS,
     }
     .context()?)
 }

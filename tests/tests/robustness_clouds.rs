@@ -470,9 +470,30 @@ async fn bad_clouds_are_rejected_with_a_reason_and_the_stitcher_keeps_fusing() {
             ),
         )
         .await;
+    let after_big = rss_kb(pid);
+    // A real message over the transport's size limit (1.2 million 48-byte points, 58 MB,
+    // above cloud_sample_bytes(MAX_POINTS) = 49 MB) is dropped by DDS at its first
+    // fragment: nothing is allocated for it, the node says so, and twenty of them do not
+    // grow the stitcher by even one message's size.
+    let huge = cloud(next(), &XYZ32, 48, false, (1_200_000, 1, 0), |i| {
+        patch(i % 100)
+    });
+    assert!(huge.data.len() > vantage_ros::context::cloud_sample_bytes(MAX_POINTS));
+    probe
+        .expect_error(&huge, "incoming sample(s) larger than the size limit")
+        .await;
+    for _ in 0..20 {
+        probe.clouds.publish(huge.clone()).unwrap();
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let after_huge = rss_kb(pid);
     println!(
-        "stitcher RSS: {before} kB before the 50M header, {after} kB after, {} kB after the 1.2M-point cloud",
-        rss_kb(pid)
+        "stitcher RSS: {before} kB before the 50M header, {after} kB after, {after_big} kB after \
+         the 1.2M-point cloud, {after_huge} kB after 21 clouds over the transport limit"
+    );
+    assert!(
+        after_huge < after_big + 40_000,
+        "58 MB clouds over the transport limit grew the stitcher from {after_big} kB to {after_huge} kB"
     );
     probe
         .expect_fused(&good(next()), "after the size limits")

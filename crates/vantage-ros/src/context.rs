@@ -3,10 +3,18 @@
 //!
 //! ros2-client's `Context::new()` always uses domain 0 and reads no environment; this
 //! module reads the variables and builds the RustDDS participant itself.
+//!
+//! It also sets the transport limits of the project's patched RustDDS
+//! (third_party/rustdds/PATCHES.md): bulk sends are paced (`VANTAGE_DDS_SEND_RATE_MBPS`,
+//! default [`DEFAULT_SEND_RATE_MBPS`]) so that a multi-megabyte cloud does not overflow
+//! a same-host Fast DDS reader's default socket buffer, and a fragmented sample larger
+//! than [`DEFAULT_MAX_SAMPLE_BYTES`] (or a node's own [`limit_sample_size`]) is dropped
+//! at its first fragment instead of being reassembled.
 
 use std::net::Ipv4Addr;
 
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::dds::rustdds::transport_limits::{self, TransportLimits};
 use ros2_client::{Context, ContextOptions};
 
 use crate::RosError;
@@ -30,6 +38,44 @@ pub struct DdsSettings {
     pub domain_id: u16,
     /// `ROS_AUTOMATIC_DISCOVERY_RANGE` / `ROS_LOCALHOST_ONLY`.
     pub range: DiscoveryRange,
+    /// `VANTAGE_DDS_SEND_RATE_MBPS`: bulk send pacing in MB/s, 0 = unpaced.
+    pub send_rate_mbps: u64,
+}
+
+/// Default bulk send pacing, MB/s. A 640x480 cloud (4.9 MB) goes out in ~16 ms, and a
+/// same-host Fast DDS reader with the kernel's default 208 KB socket buffer keeps up
+/// (benches/rclpy_delivery/README.md; unpaced it received 0 clouds/s).
+pub const DEFAULT_SEND_RATE_MBPS: u64 = 300;
+
+/// Bytes that may leave at once before pacing applies (fits a 208 KB peer buffer).
+pub const SEND_BURST_BYTES: usize = 128 * 1024;
+
+/// The largest DDS sample a node accepts unless it sets its own [`limit_sample_size`].
+pub const DEFAULT_MAX_SAMPLE_BYTES: usize = 256 << 20;
+
+/// Bytes of the largest PointCloud2 sample of `max_points` points that a node should
+/// accept: 48 bytes a point (PCL's largest common layout, `PointXYZRGBNormal`) plus
+/// 1 MiB for the header and fields. Used with [`limit_sample_size`].
+pub fn cloud_sample_bytes(max_points: u64) -> usize {
+    usize::try_from(max_points.saturating_mul(48))
+        .unwrap_or(usize::MAX)
+        .saturating_add(1 << 20)
+}
+
+/// Limits every DDS sample this process reassembles to `bytes`: a larger sample is
+/// dropped at its first fragment, before anything is allocated for it, and counted in
+/// [`oversize_samples_dropped`] (the node logs it). Incomplete samples of one writer
+/// are kept within `2 * bytes`.
+pub fn limit_sample_size(bytes: usize) {
+    transport_limits::set_transport_limits(TransportLimits {
+        max_fragmented_sample_size: Some(bytes.max(1)),
+        ..transport_limits::transport_limits()
+    });
+}
+
+/// DDS samples dropped so far in this process for exceeding the size limit.
+pub fn oversize_samples_dropped() -> u64 {
+    transport_limits::oversize_samples_dropped()
 }
 
 /// The largest domain id whose RTPS ports fit (ROS documents 0..=232 on Linux).
@@ -86,19 +132,48 @@ impl DdsSettings {
                 ));
             }
         };
+        let send_rate_mbps = match get("VANTAGE_DDS_SEND_RATE_MBPS").map(|s| s.trim().to_string()) {
+            None => DEFAULT_SEND_RATE_MBPS,
+            Some(s) if s.is_empty() => DEFAULT_SEND_RATE_MBPS,
+            Some(s) => s.parse::<u64>().map_err(|_| {
+                env_err(
+                    "VANTAGE_DDS_SEND_RATE_MBPS",
+                    &s,
+                    "expected a whole number of MB/s (0 = unpaced)",
+                )
+            })?,
+        };
         if get("ROS_STATIC_PEERS").is_some_and(|v| !v.trim().is_empty()) {
             warnings
                 .push("ROS_STATIC_PEERS is not supported by RustDDS and is ignored".to_string());
         }
-        Ok((DdsSettings { domain_id, range }, warnings))
+        Ok((
+            DdsSettings {
+                domain_id,
+                range,
+                send_rate_mbps,
+            },
+            warnings,
+        ))
     }
 
-    /// Builds a ros2-client context with these settings.
+    /// Builds a ros2-client context with these settings, and sets the process's
+    /// transport limits (pacing from these settings; the sample size limit stays as a
+    /// node set it, [`DEFAULT_MAX_SAMPLE_BYTES`] if none did).
     pub fn context(&self) -> Result<Context, RosError> {
         let dds = |e: &dyn std::fmt::Display| RosError::Dds {
             what: "create DDS participant",
             message: e.to_string(),
         };
+        let current = transport_limits::transport_limits();
+        transport_limits::set_transport_limits(TransportLimits {
+            bulk_send_rate: (self.send_rate_mbps > 0)
+                .then(|| self.send_rate_mbps.saturating_mul(1_000_000)),
+            bulk_send_burst: SEND_BURST_BYTES,
+            max_fragmented_sample_size: current
+                .max_fragmented_sample_size
+                .or(Some(DEFAULT_MAX_SAMPLE_BYTES)),
+        });
         match self.range {
             DiscoveryRange::Subnet => {
                 Context::with_options(ContextOptions::new().domain_id(self.domain_id))
@@ -136,7 +211,8 @@ mod tests {
             s,
             DdsSettings {
                 domain_id: 0,
-                range: DiscoveryRange::Subnet
+                range: DiscoveryRange::Subnet,
+                send_rate_mbps: DEFAULT_SEND_RATE_MBPS,
             }
         );
         assert!(w.is_empty());
@@ -149,9 +225,13 @@ mod tests {
             s,
             DdsSettings {
                 domain_id: 42,
-                range: DiscoveryRange::Localhost
+                range: DiscoveryRange::Localhost,
+                send_rate_mbps: DEFAULT_SEND_RATE_MBPS,
             }
         );
+        let (s, _) = DdsSettings::from_vars(vars(&[("VANTAGE_DDS_SEND_RATE_MBPS", "0")])).unwrap();
+        assert_eq!(s.send_rate_mbps, 0);
+        assert!(DdsSettings::from_vars(vars(&[("VANTAGE_DDS_SEND_RATE_MBPS", "-1")])).is_err());
         let (s, _) = DdsSettings::from_vars(vars(&[("ROS_LOCALHOST_ONLY", "1")])).unwrap();
         assert_eq!(s.range, DiscoveryRange::Localhost);
         let (_, w) = DdsSettings::from_vars(vars(&[
@@ -165,5 +245,11 @@ mod tests {
         assert!(
             DdsSettings::from_vars(vars(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "MARS")])).is_err()
         );
+    }
+
+    #[test]
+    fn cloud_sample_limit() {
+        assert_eq!(cloud_sample_bytes(1_000_000), 48_000_000 + (1 << 20));
+        assert_eq!(cloud_sample_bytes(u64::MAX), usize::MAX);
     }
 }

@@ -196,6 +196,24 @@ impl<P: NodeParams> NodeHandle<P> {
         for w in &args.warnings {
             logger.warn(w);
         }
+        // Samples the transport drops for their size never reach the node's code: say so
+        // in the node's log, once a second at most.
+        let watch_log = logger.clone();
+        runtime.spawn(async move {
+            let mut seen = crate::context::oversize_samples_dropped();
+            let mut tick = tokio::time::interval(std::time::Duration::from_secs(1));
+            loop {
+                tick.tick().await;
+                let now = crate::context::oversize_samples_dropped();
+                if now > seen {
+                    watch_log.error(&format!(
+                        "DDS dropped {} incoming sample(s) larger than the size limit (max_points)",
+                        now - seen
+                    ));
+                    seen = now;
+                }
+            }
+        });
         Ok(NodeHandle {
             node,
             name,

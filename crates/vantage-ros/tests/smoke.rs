@@ -22,7 +22,11 @@ use vantage_ros::{DdsSettings, DiscoveryRange, NoParams, NodeHandle, RosArgs, qo
 const TIMEOUT: Duration = Duration::from_secs(30);
 
 fn settings(domain_id: u16, range: DiscoveryRange) -> DdsSettings {
-    DdsSettings { domain_id, range }
+    DdsSettings {
+        domain_id,
+        range,
+        send_rate_mbps: vantage_ros::context::DEFAULT_SEND_RATE_MBPS,
+    }
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
