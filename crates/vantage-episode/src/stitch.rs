@@ -95,7 +95,11 @@ impl Stitcher {
         let view = self.views;
         let err = |message: String| StitchError::View { view, message };
         let world = view_camera.transformed(world_from_camera);
-        self.fusion.insert(&world).map_err(|e| err(e.to_string()))?;
+        // The camera origin tells the sides of a thin wall apart (`Fusion::insert_view`).
+        let camera = world_from_camera.translation.vector.cast::<f32>().into();
+        self.fusion
+            .insert_view(&world, &camera)
+            .map_err(|e| err(e.to_string()))?;
         let fused = self.fusion.cloud();
         let split = split_table(&fused, &self.config.table).map_err(|e| err(e.to_string()))?;
         if self.unexplored.is_none() {

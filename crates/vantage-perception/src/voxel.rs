@@ -11,6 +11,7 @@
 use vantage_core::{Cloud, Point};
 
 use crate::error::{PerceptionError, positive};
+use crate::normals::{NormalParams, estimate_normals, orient_normals_towards};
 use crate::num::{floor_i32, floor_within};
 
 /// Bits of one axis' voxel index in a packed absolute key.
@@ -21,13 +22,16 @@ const AXIS_LIMIT: i64 = 1 << (AXIS_BITS - 1);
 /// The fusion's default voxel edge, metres.
 pub const DEFAULT_VOXEL: f32 = 0.0075;
 
-/// One occupied voxel: its packed absolute key, the sum of its points' offsets from
-/// the voxel corner and how many points fell in it.
+/// One occupied voxel (or one side of it, see [`Fusion::insert_view`]): its packed
+/// absolute key, the side its points were seen from, the sum of its points' offsets
+/// from the voxel corner and how many points fell in it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Cell {
     key: u64,
     sum: [f32; 3],
     count: u32,
+    /// [`side_of`] the surface the points were seen on; 0 when not tracked.
+    side: u8,
 }
 
 impl Cell {
@@ -181,6 +185,7 @@ fn compute_cells(
                     key,
                     sum: [0.0; 3],
                     count: 0,
+                    side: 0,
                 });
                 if 2 * out.len() > scratch.table.len() {
                     scratch.grow(out);
@@ -237,6 +242,7 @@ impl Run {
                 key: c.key,
                 sum: self.sum,
                 count: self.count,
+                side: c.side,
             });
         }
     }
@@ -323,6 +329,7 @@ fn dense_cells(points: &[Point], voxel: f32, scratch: &mut Scratch, out: &mut Ve
                     key: pack(f),
                     sum: [0.0; 3],
                     count: 0,
+                    side: 0,
                 });
             }
             last = d;
@@ -368,11 +375,27 @@ pub fn voxel_downsample(points: &[Point], voxel: f32) -> Result<Vec<Point>, Perc
     Ok(cells.iter().map(|c| c.centroid(voxel)).collect())
 }
 
+/// The side class (1..=6) of a surface facing along `facing`: its dominant axis and
+/// that axis' sign. Opposite directions always get different classes.
+fn side_of(facing: &nalgebra::Vector3<f32>) -> u8 {
+    let abs = facing.abs();
+    let axis = if abs.x >= abs.y && abs.x >= abs.z {
+        0
+    } else if abs.y >= abs.z {
+        1
+    } else {
+        2
+    };
+    1 + 2 * axis as u8 + u8::from(facing[axis] < 0.0)
+}
+
 /// Fuses views (world-frame clouds) into a voxel map.
 ///
 /// Each occupied voxel keeps the running sum and count of every point inserted into it,
 /// so the fused cloud ([`Fusion::cloud`], one centroid per voxel) is bounded by the
-/// number of occupied voxels however many views are inserted.
+/// number of occupied voxels however many views are inserted. Views added with
+/// [`Fusion::insert_view`] keep one sum per voxel and side the voxel was seen from (at
+/// most 6), so the two faces of a wall thinner than a voxel stay apart.
 #[derive(Debug, Clone)]
 pub struct Fusion {
     voxel: f32,
@@ -440,13 +463,87 @@ impl Fusion {
             &mut self.scratch,
             &mut self.incoming,
         )?;
+        self.merge_incoming();
+        Ok(())
+    }
+
+    /// Adds a view seen from `camera` (world frame, like the cloud), keeping the two
+    /// sides of a thin wall apart.
+    ///
+    /// A voxel thicker than a wall (a 4 mm bowl rim in 7.5 mm voxels) holds points of
+    /// both its faces once it has been seen from both sides; [`Fusion::insert`] would
+    /// average them into one point inside the wall, so that no antipodal pair across
+    /// the wall exists. Here each of the view's voxels is given the side it was seen
+    /// on: the normal of its centroid (PCA of the view's voxel centroids within two
+    /// voxels, at most 10 of them, as [`estimate_normals`]) turned towards the camera,
+    /// classified by its dominant signed axis (one of 6; the view ray when the patch
+    /// is too small for a normal). A camera sees only the face of a wall that faces
+    /// it, and the two faces' normals are opposite, so they always land in different
+    /// classes. Points of one voxel are then merged only with earlier points of the
+    /// same voxel *and* side. A surface whose normal lies near a class boundary may
+    /// keep two nearby centroids of one face in a voxel; no shape is invented.
+    ///
+    /// On error the fusion is unchanged.
+    ///
+    /// # Errors
+    /// As [`voxel_downsample`] (except the voxel, validated at construction), and
+    /// [`PerceptionError::NonFinitePoint`] for a non-finite `camera`.
+    ///
+    /// ```
+    /// use vantage_core::{Cloud, Point};
+    /// use vantage_perception::Fusion;
+    /// // Both faces of a 4 mm wall at x = 0.001 / 0.005, inside one 7.5 mm voxel column.
+    /// let face = |x: f32| Cloud::from_points_lossy((0..400).map(move |i| {
+    ///     Point::new(x, (i % 20) as f32 * 0.0015, (i / 20) as f32 * 0.0015)
+    /// }));
+    /// let mut fusion = Fusion::default();
+    /// fusion.insert_view(&face(0.001), &Point::new(-0.4, 0.015, 0.015)).unwrap();
+    /// fusion.insert_view(&face(0.005), &Point::new(0.4, 0.015, 0.015)).unwrap();
+    /// let xs: Vec<f32> = fusion.cloud().points.iter().map(|p| p.x).collect();
+    /// assert!(xs.iter().any(|&x| (x - 0.001).abs() < 1e-4));
+    /// assert!(xs.iter().any(|&x| (x - 0.005).abs() < 1e-4));
+    /// ```
+    pub fn insert_view(
+        &mut self,
+        cloud_world: &Cloud,
+        camera: &Point,
+    ) -> Result<(), PerceptionError> {
+        if !camera.iter().all(|c| c.is_finite()) {
+            return Err(PerceptionError::NonFinitePoint { index: 0 });
+        }
+        compute_cells(
+            &cloud_world.points,
+            self.voxel,
+            &mut self.scratch,
+            &mut self.incoming,
+        )?;
+        let voxel = self.voxel;
+        let centroids: Vec<Point> = self.incoming.iter().map(|c| c.centroid(voxel)).collect();
+        let params = NormalParams {
+            k: 10,
+            radius: 2.0 * voxel,
+        };
+        let mut normals = estimate_normals(&centroids, &params)?;
+        orient_normals_towards(&centroids, &mut normals, camera)?;
+        for ((cell, p), n) in self.incoming.iter_mut().zip(&centroids).zip(&normals) {
+            let facing = if n.is_valid() { n.normal } else { camera - p };
+            cell.side = side_of(&facing);
+        }
+        self.merge_incoming();
+        Ok(())
+    }
+
+    /// Merges `incoming` (sorted by key, one cell per key) into `cells`: cells of the
+    /// same voxel and side are absorbed.
+    fn merge_incoming(&mut self) {
         let (a, b) = (&self.cells, &self.incoming);
         let merged = &mut self.merged;
         merged.clear();
         merged.reserve(a.len() + b.len());
+        let order = |c: &Cell| (c.key, c.side);
         let (mut i, mut j) = (0, 0);
         while i < a.len() && j < b.len() {
-            match a[i].key.cmp(&b[j].key) {
+            match order(&a[i]).cmp(&order(&b[j])) {
                 std::cmp::Ordering::Less => {
                     merged.push(a[i]);
                     i += 1;
@@ -467,17 +564,17 @@ impl Fusion {
         merged.extend_from_slice(&a[i..]);
         merged.extend_from_slice(&b[j..]);
         std::mem::swap(&mut self.cells, &mut self.merged);
-        Ok(())
     }
 
-    /// The fused cloud: one centroid per occupied voxel, sorted by voxel index.
+    /// The fused cloud: one centroid per occupied voxel (per voxel and side for views
+    /// added by [`Fusion::insert_view`]), sorted by voxel index.
     pub fn cloud(&self) -> Cloud {
         Cloud {
             points: self.cells.iter().map(|c| c.centroid(self.voxel)).collect(),
         }
     }
 
-    /// Number of occupied voxels (the size of [`Fusion::cloud`]).
+    /// Number of fused cells: occupied voxels, or voxel sides (the size of [`Fusion::cloud`]).
     pub fn len(&self) -> usize {
         self.cells.len()
     }
@@ -589,6 +686,96 @@ mod tests {
             Err(PerceptionError::OutOfVoxelRange { index: 0, .. })
         ));
         assert!(voxel_downsample(&[], 0.01).unwrap().is_empty());
+    }
+
+    /// Noisy samples of the plane `x = x0` over `y, z in [0, 0.06)`.
+    fn wall_face(rng: &mut ChaCha8Rng, x0: f32) -> Cloud {
+        Cloud {
+            points: (0..6000)
+                .map(|_| {
+                    Point::new(
+                        x0 + rng.random_range(-2e-4..2e-4),
+                        rng.random_range(0.0..0.06),
+                        rng.random_range(0.0..0.06),
+                    )
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn insert_view_keeps_the_faces_of_a_thin_wall_apart() {
+        let seed = 0x5eed_0b01;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        for case in 0..20 {
+            // A 4 mm wall anywhere across a 7.5 mm voxel: faces at x0 and x0 + 4 mm.
+            let x0 = rng.random_range(-0.01..0.01);
+            let (inner, outer) = (wall_face(&mut rng, x0), wall_face(&mut rng, x0 + 0.004));
+            let ctx = format!("seed {seed} case {case}: x0 {x0}");
+            // Cameras on either side, anywhere in front of their face.
+            let mut camera = |side: f32| {
+                Point::new(
+                    side * rng.random_range(0.2..0.5),
+                    rng.random_range(-0.2..0.3),
+                    rng.random_range(-0.2..0.3),
+                )
+            };
+            let (left, left2, right) = (camera(-1.0), camera(-1.0), camera(1.0));
+            let mut fusion = Fusion::default();
+            fusion.insert_view(&inner, &left).unwrap();
+            let one_face = fusion.len();
+            // The same face again from elsewhere on its side adds no cell.
+            fusion.insert_view(&inner, &left2).unwrap();
+            assert_eq!(fusion.len(), one_face, "{ctx}");
+            fusion.insert_view(&outer, &right).unwrap();
+            let cloud = fusion.cloud();
+            // Every fused point lies on one face or the other, never between them.
+            for p in &cloud.points {
+                let d = (p.x - x0).abs().min((p.x - x0 - 0.004).abs());
+                assert!(d < 5e-4, "{ctx}: {p:?} is {d} m off both faces");
+            }
+            let on_outer = cloud.points.iter().filter(|p| p.x > x0 + 0.002).count();
+            assert_eq!(on_outer, cloud.len() - one_face, "{ctx}");
+            // The plain insert averages them into the wall wherever a voxel holds both.
+            let mut plain = Fusion::default();
+            plain.insert(&inner).unwrap();
+            plain.insert(&outer).unwrap();
+            let x_voxel = |x: f32| (x / DEFAULT_VOXEL).floor();
+            // (Noise reaches 0.2 mm beyond each face.)
+            if x_voxel(x0 - 2e-4) == x_voxel(x0 + 0.0042) {
+                assert!(
+                    plain
+                        .cloud()
+                        .points
+                        .iter()
+                        .all(|p| p.x > x0 + 5e-4 && p.x < x0 + 0.0035),
+                    "{ctx}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn insert_view_rejects_a_bad_camera_and_fuses_a_view_like_insert_otherwise() {
+        let mut rng = ChaCha8Rng::seed_from_u64(0x5eed_0b02);
+        let view = wall_face(&mut rng, 0.0);
+        let mut fusion = Fusion::default();
+        let nan = Point::new(f32::NAN, 0.0, 0.0);
+        assert!(fusion.insert_view(&view, &nan).is_err());
+        assert!(fusion.is_empty());
+        // One view of one face: one cell per voxel, as insert gives.
+        fusion
+            .insert_view(&view, &Point::new(-0.4, 0.0, 0.0))
+            .unwrap();
+        let mut plain = Fusion::default();
+        plain.insert(&view).unwrap();
+        assert_eq!(fusion.len(), plain.len());
+        assert_close(
+            &fusion.cloud().points,
+            &plain.cloud().points,
+            1e-6,
+            "one view",
+        );
     }
 
     #[test]
