@@ -70,7 +70,7 @@ grasp_synthesizer:
       quality_threshold: 150.0 # a pair is a grasp from this quality on (0..180 deg)
       opening: 0.08          # maximum gripper opening
       finger_clearance: 0.005  # gap kept between each pad and its contact
-      min_width: 0.005       # narrower pairs are not considered
+      min_width: 0.002       # narrower pairs are not considered (a 4 mm rim fits)
       approach_samples: 16   # approach directions tried per pair
       max_candidates: 2000   # best pairs checked for collision
       gripper:               # collision boxes (x, y, z) in the TCP frame

@@ -258,6 +258,22 @@ mod tests {
     }
 
     #[test]
+    fn the_faces_of_a_thin_rim_pair_up_by_default() {
+        // The two faces of a 4 mm wall as their voxel centroids can be: 3 mm apart, one
+        // of them a little off the other's normal (atan(0.5 / 3) = 9.5 degrees).
+        let points = [Point::new(0.0, 0.0, 0.05), Point::new(0.003, 0.0005, 0.05)];
+        let normals = [-Vector3::x(), Vector3::x()];
+        let scores = score_pairs(&points, &normals, &GraspParams::default()).unwrap();
+        assert_eq!(scores.pairs_scored, 1);
+        let best = scores.best.first().expect("a good pair");
+        assert!(best.quality > 160.0 && best.quality < 162.0, "{best:?}");
+        // Closer than the minimum width: one face sampled twice, not a pair.
+        let twice = [points[0], Point::new(0.0015, 0.0, 0.05)];
+        let scores = score_pairs(&twice, &normals, &GraspParams::default()).unwrap();
+        assert_eq!((scores.pairs_scored, scores.best.len()), (0, 0));
+    }
+
+    #[test]
     fn bad_inputs_are_rejected_or_skipped() {
         let p = GraspParams::default();
         let pts = [

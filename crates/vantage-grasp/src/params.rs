@@ -86,7 +86,11 @@ pub struct GraspParams {
     /// placed: the pads sit at `±(width / 2 + finger_clearance)`. Pairs wider than
     /// `opening - 2 * finger_clearance` are not considered.
     pub finger_clearance: f32,
-    /// Pairs closer than this are not considered.
+    /// Pairs closer than this are not considered. The default, 2 mm, lets a finger go on
+    /// either side of a thin wall (a 4 mm bowl rim: the fusion keeps its two faces
+    /// apart, see `vantage_perception::Fusion::insert_view`, and their voxel centroids
+    /// can sit less than the wall's thickness apart); closer pairs are one face sampled
+    /// twice.
     pub min_width: f32,
     /// Approach directions tried per pair, evenly spaced around the grasp axis.
     pub approach_samples: usize,
@@ -107,7 +111,7 @@ impl Default for GraspParams {
             quality_threshold: 150.0,
             opening: 0.08,
             finger_clearance: 0.005,
-            min_width: 0.005,
+            min_width: 0.002,
             approach_samples: 16,
             max_candidates: 2000,
             gripper: GripperGeometry::default(),
