@@ -20,12 +20,13 @@ from typing import Dict, List, Sequence, Tuple
 #
 # The camera's 640x480 cloud is a 4.9 MB best-effort sample; the Rust nodes (RustDDS)
 # talk to Fast DDS over UDP only (no shared memory), and a stock Fast DDS participant
-# reads UDP with the OS default socket buffer (net.core.rmem_default, 208 KB here), so
-# the burst of fragments overflows it and nearly every cloud is lost (measured: 1 of
-# ~45 at 5 Hz; 50 of 50 with a 4 MB buffer). This is the DDS tuning the ROS 2 docs
-# recommend for large messages; the test peer uses it unless the caller configured Fast
-# DDS. test_interop_camera.py::test_fastdds_subscriber_receives_camera_clouds measures
-# the stock configuration and checks this one, each in a subprocess.
+# reads UDP with the OS default socket buffer (net.core.rmem_default, 208 KB here). The
+# patched RustDDS paces its datagrams so that the stock buffer keeps up (upstream lost
+# nearly every cloud: 1 of ~45 at 5 Hz); a 4 MB buffer, the DDS tuning the ROS 2 docs
+# recommend for large messages, still gives margin on a busy machine, so the test peer
+# uses it unless the caller configured Fast DDS.
+# test_interop_camera.py::test_fastdds_subscriber_receives_camera_clouds checks both
+# configurations, each in a subprocess.
 #
 # Fast DDS reads the profiles file when the process creates its first participant, so
 # this must run before any rclpy.init: importing this module at collection does that.
