@@ -413,6 +413,25 @@ pub struct BadParam {
 }
 
 impl BadParam {
+    /// Checks that the frame parameter `key` names a frame (not empty, not only `/`).
+    ///
+    /// ```
+    /// use vantage_ros::BadParam;
+    /// assert!(BadParam::check_frame("world_frame", "world").is_ok());
+    /// let e = BadParam::check_frame("world_frame", "/").unwrap_err();
+    /// assert_eq!((e.key.as_str(), e.problem.as_str()), ("world_frame", "must name a frame"));
+    /// ```
+    pub fn check_frame(key: &str, frame: &str) -> Result<(), BadParam> {
+        if frame.trim_start_matches('/').is_empty() {
+            return Err(BadParam::new(
+                key,
+                format!("{frame:?}"),
+                "must name a frame",
+            ));
+        }
+        Ok(())
+    }
+
     /// A bad value of `key` (origin not known yet: `default`).
     pub fn new(
         key: impl Into<String>,

@@ -90,13 +90,7 @@ impl CameraSimParams {
     /// assert_eq!(p.validate().unwrap_err().key, "grasp.opening");
     /// ```
     pub fn validate(&self) -> Result<(), BadParam> {
-        if self.world_frame.trim_start_matches('/').is_empty() {
-            return Err(BadParam::new(
-                "world_frame",
-                format!("{:?}", self.world_frame),
-                "must name a frame",
-            ));
-        }
+        BadParam::check_frame("world_frame", &self.world_frame)?;
         let rate = self.publish_rate_hz;
         if !(rate.is_finite() && rate >= 0.0) {
             return Err(BadParam::new(

@@ -55,13 +55,7 @@ impl GraspSynthesizerParams {
     /// assert_eq!(p.validate().unwrap_err().key, "grasp.opening");
     /// ```
     pub fn validate(&self) -> Result<(), BadParam> {
-        if self.world_frame.trim_start_matches('/').is_empty() {
-            return Err(BadParam::new(
-                "world_frame",
-                format!("{:?}", self.world_frame),
-                "must name a frame",
-            ));
-        }
+        BadParam::check_frame("world_frame", &self.world_frame)?;
         if self.max_points == 0 {
             return Err(BadParam::new("max_points", 0, "must be at least 1"));
         }

@@ -90,18 +90,8 @@ impl StitcherParams {
     /// assert_eq!(p.validate().unwrap_err().key, "stitch.voxel");
     /// ```
     pub fn validate(&self) -> Result<(), BadParam> {
-        for (key, frame) in [
-            ("world_frame", &self.world_frame),
-            ("camera_frame", &self.camera_frame),
-        ] {
-            if frame.trim_start_matches('/').is_empty() {
-                return Err(BadParam::new(
-                    key,
-                    format!("{frame:?}"),
-                    "must name a frame",
-                ));
-            }
-        }
+        BadParam::check_frame("world_frame", &self.world_frame)?;
+        BadParam::check_frame("camera_frame", &self.camera_frame)?;
         if self.max_points == 0 {
             return Err(BadParam::new("max_points", 0, "must be at least 1"));
         }

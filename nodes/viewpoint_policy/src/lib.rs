@@ -126,13 +126,7 @@ impl PolicyParams {
     /// }
     /// ```
     pub fn validate(&self) -> Result<(), BadParam> {
-        if self.world_frame.trim_start_matches('/').is_empty() {
-            return Err(BadParam::new(
-                "world_frame",
-                format!("{:?}", self.world_frame),
-                "must name a frame",
-            ));
-        }
+        BadParam::check_frame("world_frame", &self.world_frame)?;
         let step = self.episode.step_deg;
         let checks = [
             (
