@@ -8,7 +8,7 @@
 //! (third_party/rustdds/PATCHES.md): bulk sends are paced (`VANTAGE_DDS_SEND_RATE_MBPS`,
 //! default [`DEFAULT_SEND_RATE_MBPS`]) so that a multi-megabyte cloud does not overflow
 //! a same-host Fast DDS reader's default socket buffer, and a fragmented sample larger
-//! than [`DEFAULT_MAX_SAMPLE_BYTES`] (or a node's own [`limit_sample_size`]) is dropped
+//! than [`DEFAULT_MAX_SAMPLE_BYTES`] (or a node's own [`limit_cloud_points`]) is dropped
 //! at its first fragment instead of being reassembled.
 
 use std::net::Ipv4Addr;
@@ -50,25 +50,25 @@ pub const DEFAULT_SEND_RATE_MBPS: u64 = 300;
 /// Bytes that may leave at once before pacing applies (fits a 208 KB peer buffer).
 pub const SEND_BURST_BYTES: usize = 128 * 1024;
 
-/// The largest DDS sample a node accepts unless it sets its own [`limit_sample_size`].
+/// The largest DDS sample a node accepts unless it sets its own [`limit_cloud_points`].
 pub const DEFAULT_MAX_SAMPLE_BYTES: usize = 256 << 20;
 
 /// Bytes of the largest PointCloud2 sample of `max_points` points that a node should
 /// accept: 48 bytes a point (PCL's largest common layout, `PointXYZRGBNormal`) plus
-/// 1 MiB for the header and fields. Used with [`limit_sample_size`].
+/// 1 MiB for the header and fields (the limit [`limit_cloud_points`] sets).
 pub fn cloud_sample_bytes(max_points: u64) -> usize {
     usize::try_from(max_points.saturating_mul(48))
         .unwrap_or(usize::MAX)
         .saturating_add(1 << 20)
 }
 
-/// Limits every DDS sample this process reassembles to `bytes`: a larger sample is
-/// dropped at its first fragment, before anything is allocated for it, and counted in
-/// [`oversize_samples_dropped`] (the node logs it). Incomplete samples of one writer
-/// are kept within `2 * bytes`.
-pub fn limit_sample_size(bytes: usize) {
+/// Limits every DDS sample this process reassembles to [`cloud_sample_bytes`]`(max_points)`
+/// (a node's `max_points` parameter): a larger sample is dropped at its first fragment,
+/// before anything is allocated for it, and counted in [`oversize_samples_dropped`]
+/// (the node logs it). Incomplete samples of one writer are kept within twice that.
+pub fn limit_cloud_points(max_points: u64) {
     transport_limits::set_transport_limits(TransportLimits {
-        max_fragmented_sample_size: Some(bytes.max(1)),
+        max_fragmented_sample_size: Some(cloud_sample_bytes(max_points)),
         ..transport_limits::transport_limits()
     });
 }

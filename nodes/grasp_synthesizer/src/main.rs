@@ -31,9 +31,7 @@ async fn run() -> anyhow::Result<()> {
         .map_err(|e| e.locate("grasp_synthesizer", &args))?;
     // Bound DDS reassembly as well as decoding: a larger cloud is dropped by the
     // transport at its first fragment.
-    vantage_ros::context::limit_sample_size(vantage_ros::context::cloud_sample_bytes(
-        params.max_points,
-    ));
+    vantage_ros::context::limit_cloud_points(params.max_points);
     let mut service = GraspService::new(params);
     let object =
         node.subscription::<PointCloud2>("/stitcher/object_points", qos::reliable_keep_last(1))?;
@@ -58,9 +56,7 @@ async fn run() -> anyhow::Result<()> {
             new = param_updates.changed() => {
                 match new.validate() {
                     Ok(()) => {
-                        vantage_ros::context::limit_sample_size(
-                            vantage_ros::context::cloud_sample_bytes(new.max_points),
-                        );
+                        vantage_ros::context::limit_cloud_points(new.max_points);
                         service.set_params(new);
                         log.info("parameters updated");
                     }

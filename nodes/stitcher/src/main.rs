@@ -71,9 +71,7 @@ async fn run() -> anyhow::Result<()> {
     params.validate().map_err(|e| e.locate("stitcher", &args))?;
     // Bound DDS reassembly as well as decoding: a larger cloud is dropped by the
     // transport at its first fragment.
-    vantage_ros::context::limit_sample_size(vantage_ros::context::cloud_sample_bytes(
-        params.max_points,
-    ));
+    vantage_ros::context::limit_cloud_points(params.max_points);
     let mut stitcher = StitcherNode::new(params).context("stitcher parameters")?;
     let clouds = node.subscription::<PointCloud2>("/camera/depth/points", qos::sensor_data())?;
     let tf = node.subscription::<TFMessage>("/tf", qos::default())?;
@@ -99,10 +97,10 @@ async fn run() -> anyhow::Result<()> {
                 return Ok(());
             }
             new = param_updates.changed() => {
-                let limit = vantage_ros::context::cloud_sample_bytes(new.max_points);
+                let max_points = new.max_points;
                 match stitcher.set_params(new) {
                     Ok(()) => {
-                        vantage_ros::context::limit_sample_size(limit);
+                        vantage_ros::context::limit_cloud_points(max_points);
                         log.info("parameters updated; fusion restarted");
                     }
                     Err(e) => log.error(&format!("parameter update ignored: {e}")),
