@@ -9,6 +9,29 @@ use std::time::{Duration, Instant};
 use vantage_ros::ros2_client::Context;
 use vantage_ros::{DdsSettings, DiscoveryRange};
 
+/// The surface of an axis-aligned cube of edge `edge` standing on the table (bottom
+/// 1 mm above z = 0) at `(x, 0)`, with `n` x `n` points on each face (`n >= 2`).
+pub fn cube_surface(x: f32, edge: f32, n: usize) -> vantage_core::Cloud {
+    let h = 0.5 * edge;
+    let at = |i: usize| -h + edge * i as f32 / (n - 1) as f32;
+    let mut pts = Vec::with_capacity(6 * n * n);
+    for i in 0..n {
+        for j in 0..n {
+            for (a, b, c) in [
+                (at(i), at(j), -h),
+                (at(i), at(j), h),
+                (at(i), -h, at(j)),
+                (at(i), h, at(j)),
+                (-h, at(i), at(j)),
+                (h, at(i), at(j)),
+            ] {
+                pts.push(vantage_core::Point::new(x + a, b, h + 0.001 + c));
+            }
+        }
+    }
+    vantage_core::Cloud::from_points_lossy(pts)
+}
+
 /// The workspace root.
 pub fn workspace() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

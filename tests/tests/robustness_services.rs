@@ -13,8 +13,7 @@ use std::time::{Duration, Instant};
 
 use grasp_synthesizer::{GraspService, GraspSynthesizerParams};
 use robustness::{Episodes, in_process, spawn_all};
-use vantage_core::{Cloud, Point};
-use vantage_integration_tests::{Nodes, context};
+use vantage_integration_tests::{Nodes, context, cube_surface};
 use vantage_msgs::builtin_interfaces::Time;
 use vantage_msgs::encode_cloud;
 use vantage_msgs::sensor_msgs::PointCloud2;
@@ -29,25 +28,8 @@ const CALLS: usize = 100;
 
 /// The surface of a cube of edge `edge` (9 x 9 points a face) at `(x, 0, edge / 2)`.
 fn box_cloud(x: f32, edge: f32) -> PointCloud2 {
-    let mut pts = Vec::new();
-    let h = 0.5 * edge;
-    let at = |i: usize| -h + edge * i as f32 / 8.0;
-    for i in 0..9 {
-        for j in 0..9 {
-            for (a, b, c) in [
-                (at(i), at(j), -h),
-                (at(i), at(j), h),
-                (at(i), -h, at(j)),
-                (at(i), h, at(j)),
-                (-h, at(i), at(j)),
-                (h, at(i), at(j)),
-            ] {
-                pts.push(Point::new(x + a, b, h + 0.001 + c));
-            }
-        }
-    }
     let header = Header::new(Time { sec: 5, nanosec: 0 }, "world");
-    encode_cloud(header, &Cloud::from_points_lossy(pts)).unwrap()
+    encode_cloud(header, &cube_surface(x, edge, 9)).unwrap()
 }
 
 /// A load-test request about object `object` (0..8, placed apart) of kind `kind`: a

@@ -8,8 +8,7 @@
 
 use std::time::{Duration, Instant};
 
-use vantage_core::{Cloud, Point};
-use vantage_integration_tests::{Nodes, context};
+use vantage_integration_tests::{Nodes, context, cube_surface};
 use vantage_msgs::builtin_interfaces::Time;
 use vantage_msgs::encode_cloud;
 use vantage_msgs::std_msgs::Header;
@@ -21,26 +20,9 @@ const CLIENTS: usize = 8;
 
 /// A 4 cm cube's surface with `n` x `n` points a face.
 fn request(n: usize) -> anyhow::Result<SynthesizeGraspRequest> {
-    let h = 0.02f32;
-    let at = |i: usize| -h + 2.0 * h * i as f32 / (n - 1) as f32;
-    let mut pts = Vec::new();
-    for i in 0..n {
-        for j in 0..n {
-            for (a, b, c) in [
-                (at(i), at(j), -h),
-                (at(i), at(j), h),
-                (at(i), -h, at(j)),
-                (at(i), h, at(j)),
-                (-h, at(i), at(j)),
-                (h, at(i), at(j)),
-            ] {
-                pts.push(Point::new(a, b, h + 0.001 + c));
-            }
-        }
-    }
     let header = Header::new(Time { sec: 1, nanosec: 0 }, "world");
     Ok(SynthesizeGraspRequest {
-        object_points: encode_cloud(header, &Cloud::from_points_lossy(pts))?,
+        object_points: encode_cloud(header, &cube_surface(0.0, 0.04, n))?,
         ..Default::default()
     })
 }
