@@ -71,6 +71,8 @@ grasp_synthesizer:
       opening: 0.08          # maximum gripper opening
       finger_clearance: 0.005  # gap kept between each pad and its contact
       min_width: 0.002       # narrower pairs are not considered (a 4 mm rim fits)
+      refine_offset: 0.00375 # a contact may slide this far in its patch (0 = no refinement)
+      refine_margin: 40.0    # pairs this far below the threshold are refined (deg)
       approach_samples: 16   # approach directions tried per pair
       max_candidates: 2000   # best pairs checked for collision
       gripper:               # collision boxes (x, y, z) in the TCP frame

@@ -19,6 +19,7 @@ mod gripper;
 mod pairs;
 mod params;
 mod quality;
+mod refine;
 mod surface;
 mod synthesize;
 
@@ -26,4 +27,5 @@ pub use gripper::Gripper;
 pub use pairs::{PairScores, ScoredPair, score_pairs};
 pub use params::{GraspParams, GripperGeometry, ParamsError};
 pub use quality::pair_quality;
+pub use refine::{RefinedPair, refine_pair};
 pub use synthesize::{FailReason, Grasp, GraspError, GraspOutcome, synthesize};

@@ -92,6 +92,17 @@ pub struct GraspParams {
     /// can sit less than the wall's thickness apart); closer pairs are one face sampled
     /// twice.
     pub min_width: f32,
+    /// Contact refinement: how far (metres) a contact may slide within its own
+    /// surface patch so that the contact line runs along the other contact's normal
+    /// (see [`refine_pair`](crate::refine_pair)). A downsampled point stands for a
+    /// voxel-sized patch, so a pair whose points sit off each other's normals by part
+    /// of a voxel (on a thin wall this costs tens of degrees) is scored at the
+    /// contacts inside the two patches. The default, half the voxel, keeps every
+    /// contact inside the voxel its point stands for; 0 turns refinement off.
+    pub refine_offset: f32,
+    /// Pairs up to this many degrees below `quality_threshold` are refined (and kept
+    /// when refinement lifts them to the threshold); 40 by default.
+    pub refine_margin: f32,
     /// Approach directions tried per pair, evenly spaced around the grasp axis.
     pub approach_samples: usize,
     /// At most this many of the best pairs are checked for collision.
@@ -112,6 +123,8 @@ impl Default for GraspParams {
             opening: 0.08,
             finger_clearance: 0.005,
             min_width: 0.002,
+            refine_offset: 0.00375,
+            refine_margin: 40.0,
             approach_samples: 16,
             max_candidates: 2000,
             gripper: GripperGeometry::default(),
@@ -204,6 +217,8 @@ impl GraspParams {
             ("max_curvature", self.max_curvature, 0.0, 1.0),
             ("quality_threshold", self.quality_threshold, 0.0, 180.0),
             ("finger_clearance", self.finger_clearance, 0.0, f32::MAX),
+            ("refine_offset", self.refine_offset, 0.0, f32::MAX),
+            ("refine_margin", self.refine_margin, 0.0, 180.0),
             (
                 "gripper.camera_centre.x",
                 g.camera_centre.x,

@@ -43,13 +43,14 @@ pub(crate) fn quality_from_cosines(ca: f32, cb: f32) -> f32 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use nalgebra::{Rotation3, Unit};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    fn random_unit(rng: &mut ChaCha8Rng) -> Vector3<f32> {
+    /// A uniformly random unit vector (rejection sampling), shared by this crate's tests.
+    pub(crate) fn random_unit(rng: &mut ChaCha8Rng) -> Vector3<f32> {
         loop {
             let v = Vector3::new(
                 rng.random_range(-1.0..1.0),

@@ -6,6 +6,7 @@ use vantage_core::{Cloud, Point, Pose};
 
 use crate::gripper::{Gripper, approach_directions, tcp_pose};
 use crate::pairs::{ScoredPair, score_unit_pairs};
+use crate::refine::{RefinedPair, refine_pair};
 use vantage_perception::{
     NormalParams, PerceptionError, PointGrid, estimate_normals, orient_normals_outward,
 };
@@ -18,7 +19,9 @@ use crate::{GraspParams, ParamsError};
 pub struct Grasp {
     /// world <- TCP (the TCP frame is described on [`GripperGeometry`](crate::GripperGeometry)).
     pub pose: Pose,
-    /// The contacts `a`, `b` (downsampled object points); the closing axis runs `a -> b`.
+    /// The contacts `a`, `b`: downsampled object points, one of them possibly slid
+    /// within its patch by contact refinement ([`refine_pair`](crate::refine_pair));
+    /// the closing axis runs `a -> b`.
     pub contacts: [Point; 2],
     /// Unit surface normals at the contacts, pointing out of the object: for a pinch
     /// grasp each contact's outward normal points away from the other contact, so
@@ -123,15 +126,20 @@ struct Contacts {
 /// 2. Every pair of usable contacts between `min_width` and `opening - 2 *
 ///    finger_clearance` apart (found with a uniform grid, not all pairs) is scored
 ///    with [`pair_quality`](crate::pair_quality); the `max_candidates` best at or
-///    above `quality_threshold` are kept (see [`score_pairs`](crate::score_pairs)).
-/// 3. From the best pair down, the gripper (pads at `±(width / 2 + finger_clearance)`)
+///    above `quality_threshold - refine_margin` are kept (see
+///    [`score_pairs`](crate::score_pairs)).
+/// 3. Each kept pair is refined ([`refine_pair`](crate::refine_pair): a contact
+///    slides at most `refine_offset` within its patch); the refined pairs at or above
+///    `quality_threshold` remain, best refined quality first. `refine_offset = 0`
+///    turns this off (the threshold then applies to the raw pairs).
+/// 4. From the best pair down, the gripper (pads at `±(width / 2 + finger_clearance)`)
 ///    is placed at `approach_samples` approach directions around the grasp axis and its
 ///    boxes are checked against the downsampled object (the closing region between the
 ///    pads holds no box, so the grasped part is never a collision), the `table` and the
 ///    `unexplored` points: unseen space blocks a grasp like an obstacle, no missing
 ///    shape is assumed. A pose with any box corner below the table plane `z = 0` is
 ///    rejected too.
-/// 4. The first pair with a collision-free approach wins. Among its collision-free
+/// 5. The first pair with a collision-free approach wins. Among its collision-free
 ///    approaches, the one most perpendicular to the object's major (first principal)
 ///    axis is chosen (ties go to the earlier sample; sample 0 is the one closest to
 ///    straight down).
@@ -183,7 +191,18 @@ pub fn synthesize(
         };
         return Ok(fail(reason, None, 0, 0));
     }
-    let scores = score_unit_pairs(&contacts.points, &contacts.normals, params)?;
+    // With refinement on, pairs up to `refine_margin` below the threshold are
+    // candidates too: refinement can lift them to it.
+    let refining = params.refine_offset > 0.0;
+    let search = GraspParams {
+        quality_threshold: if refining {
+            (params.quality_threshold - params.refine_margin).max(0.0)
+        } else {
+            params.quality_threshold
+        },
+        ..params.clone()
+    };
+    let scores = score_unit_pairs(&contacts.points, &contacts.normals, &search)?;
     let pairs_scored = scores.pairs_scored;
     let Some(best) = scores.best_overall else {
         let reason = FailReason::NoPairInWidthRange {
@@ -193,14 +212,48 @@ pub fn synthesize(
         };
         return Ok(fail(reason, None, pairs_scored, 0));
     };
-    if scores.best.is_empty() {
-        let (a, b) = (contacts.points[best.a], contacts.points[best.b]);
+    let refine = |pair: &ScoredPair| {
+        let (i, j) = (pair.a, pair.b);
+        let refined = if refining {
+            refine_pair(
+                &contacts.points[i],
+                &contacts.normals[i],
+                &contacts.points[j],
+                &contacts.normals[j],
+                params.refine_offset,
+                params.min_width,
+                params.max_width(),
+            )
+        } else {
+            RefinedPair {
+                a: contacts.points[i],
+                b: contacts.points[j],
+                quality: pair.quality,
+            }
+        };
+        Candidate {
+            pair: *pair,
+            refined,
+        }
+    };
+    let mut candidates: Vec<Candidate> = scores.best.iter().map(refine).collect();
+    // Best refined quality first; the sort is stable, so equal qualities keep the
+    // scoring's order.
+    candidates.sort_by(|x, y| y.refined.quality.total_cmp(&x.refined.quality));
+    let shown = candidates
+        .first()
+        .copied()
+        .filter(|c| c.refined.quality >= best.quality)
+        .unwrap_or_else(|| refine(&best));
+    candidates.retain(|c| c.refined.quality >= params.quality_threshold);
+    if candidates.is_empty() {
+        let (a, b) = (shown.refined.a, shown.refined.b);
         let approach = approach_directions(&a, &b, 1)
             .next()
             .unwrap_or_else(|| -Vector3::z());
-        let grasp = make_grasp(&contacts, &best, &approach);
+        let grasp = make_grasp(&contacts, &shown, &approach);
         let reason = FailReason::NoPairAboveThreshold {
-            best_quality: best.quality,
+            best_quality: shown.refined.quality,
             threshold: params.quality_threshold,
         };
         return Ok(fail(reason, Some(grasp), pairs_scored, 0));
@@ -209,9 +262,9 @@ pub fn synthesize(
     let obstacles = Obstacles::new(&object_points, &table.points, &unexplored.points, params)?;
     let major = principal_axis(&object_points).map(|v| v.cast::<f64>());
     let mut checked = 0;
-    for pair in &scores.best {
+    for candidate in &candidates {
         checked += 1;
-        let (a, b) = (contacts.points[pair.a], contacts.points[pair.b]);
+        let (a, b) = (candidate.refined.a, candidate.refined.b);
         let width = (b - a).norm();
         let gripper = Gripper::new(&params.gripper, width + 2.0 * params.finger_clearance);
         let mut chosen: Option<(f64, Vector3<f64>)> = None;
@@ -226,7 +279,7 @@ pub fn synthesize(
             }
         }
         if let Some((_, approach)) = chosen {
-            let grasp = make_grasp(&contacts, pair, &approach);
+            let grasp = make_grasp(&contacts, candidate, &approach);
             return Ok(GraspOutcome {
                 success: true,
                 grasp: Some(grasp),
@@ -251,9 +304,17 @@ fn away_from(n: Vector3<f32>, towards_other: Vector3<f32>) -> Vector3<f32> {
     if n.dot(&towards_other) > 0.0 { -n } else { n }
 }
 
-fn make_grasp(contacts: &Contacts, pair: &ScoredPair, approach: &Vector3<f64>) -> Grasp {
-    let (i, j) = (pair.a, pair.b);
-    let (a, b) = (contacts.points[i], contacts.points[j]);
+/// A scored pair of contacts and its refined version ([`refine_pair`]; the pair
+/// itself when refinement is off).
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    pair: ScoredPair,
+    refined: RefinedPair,
+}
+
+fn make_grasp(contacts: &Contacts, candidate: &Candidate, approach: &Vector3<f64>) -> Grasp {
+    let (i, j) = (candidate.pair.a, candidate.pair.b);
+    let (a, b) = (candidate.refined.a, candidate.refined.b);
     Grasp {
         pose: tcp_pose(&a, &b, approach),
         contacts: [a, b],
@@ -263,7 +324,7 @@ fn make_grasp(contacts: &Contacts, pair: &ScoredPair, approach: &Vector3<f64>) -
         ],
         approach: approach.cast::<f32>(),
         width: (b - a).norm(),
-        quality: pair.quality,
+        quality: candidate.refined.quality,
     }
 }
 

@@ -300,3 +300,56 @@ fn unexplored_space_blocks_grasps_through_it() {
     );
     assert!(g.contacts.iter().all(|c| c.x > 0.0), "{g:?}");
 }
+
+#[test]
+fn contact_refinement_grasps_a_thin_wall_whose_face_points_are_offset() {
+    // A 6 mm plate standing in the air, one point per 4 mm voxel on each face, the
+    // points of the near face 1.9 mm off those of the far face sideways: the raw pairs
+    // score 180 - 2 atan(1.9 / 6) = 144.9 degrees, below the threshold, while each
+    // point stands for a patch that holds an exactly antipodal contact.
+    let (v, gap, off) = (0.004f32, 0.006f32, 0.0019f32);
+    let mut points = Vec::new();
+    for j in 0..10 {
+        for k in 0..10 {
+            let (y, z) = (j as f32 * v, 0.10 + k as f32 * v);
+            points.push(Point::new(gap, y, z));
+            points.push(Point::new(0.0, y + off, z));
+        }
+    }
+    let object = Cloud { points };
+    let params = GraspParams {
+        voxel: v,
+        normal_k: 5,
+        normal_radius: 0.0045,
+        min_patch_neighbours: 2,
+        refine_offset: 0.5 * v,
+        ..Default::default()
+    };
+    let refined = synthesize(&object, &Cloud::new(), &Cloud::new(), &params).unwrap();
+    assert!(refined.success, "{:?}", refined.reason);
+    let grasp = refined.grasp.unwrap();
+    assert!(grasp.quality > 179.0, "{grasp:?}");
+    assert!((grasp.width - gap).abs() < 1e-4, "{grasp:?}");
+    // The slid contact stays on its face, within the offset of a face point.
+    for c in grasp.contacts {
+        assert!(c.x.abs() < 1e-5 || (c.x - gap).abs() < 1e-5, "{c:?}");
+        let nearest = object
+            .points
+            .iter()
+            .map(|p| (p - c).norm())
+            .fold(f32::INFINITY, f32::min);
+        assert!(nearest <= 0.5 * v + 1e-5, "{c:?}: {nearest}");
+    }
+
+    let raw = GraspParams {
+        refine_offset: 0.0,
+        ..params
+    };
+    let outcome = synthesize(&object, &Cloud::new(), &Cloud::new(), &raw).unwrap();
+    match outcome.reason {
+        Some(FailReason::NoPairAboveThreshold { best_quality, .. }) => {
+            assert!((best_quality - 144.9).abs() < 0.5, "{best_quality}")
+        }
+        other => panic!("expected no pair above the threshold, got {other:?}"),
+    }
+}
