@@ -200,18 +200,77 @@ impl PointGrid {
     /// ```
     pub fn for_each_pair_within(&self, r: f32, mut f: impl FnMut(usize, usize, &Vector3<f32>)) {
         let r2 = r * r;
+        self.for_each_pair_slots(r, |s, range| {
+            let p = self.point(s);
+            let i = self.ids[s] as usize;
+            for t in range {
+                let d = Vector3::new(self.xs[t] - p.x, self.ys[t] - p.y, self.zs[t] - p.z);
+                if d.norm_squared() <= r2 {
+                    f(i, self.ids[t] as usize, &d);
+                }
+            }
+        });
+    }
+
+    /// The input indices of the points in the grid's storage order: storage slot `s`
+    /// holds `points[order()[s]]` of the slice given to [`PointGrid::new`]. Points of
+    /// one cell occupy consecutive slots, and cells follow each other along `x`, then
+    /// `y`, then `z`.
+    pub fn order(&self) -> &[u32] {
+        &self.ids
+    }
+
+    /// The candidates of [`PointGrid::for_each_pair_within`] as contiguous runs of
+    /// storage slots (see [`PointGrid::order`]), for callers that test them in bulk:
+    /// calls `f(s, range)` for slot `s` with slots `range`, all above `s`. Every pair of
+    /// slots `s < t` whose points lie within distance `r` of each other is in exactly
+    /// one call; the candidates are not distance-tested (they are the points of the
+    /// cells overlapping the box `points[s] ± r`), so farther pairs come too. Calls come
+    /// in increasing `s`, the ranges of one `s` in increasing order, never empty and
+    /// never adjacent (cell rows that follow each other in storage are merged into one
+    /// range); `for_each_pair_within` visits its pairs in this order. A negative or NaN
+    /// `r` finds nothing.
+    ///
+    /// ```
+    /// use vantage_core::Point;
+    /// use vantage_perception::PointGrid;
+    /// let pts = [Point::new(0.0, 0.0, 0.0), Point::new(0.01, 0.0, 0.0), Point::new(0.5, 0.0, 0.0)];
+    /// let grid = PointGrid::new(&pts, 0.02).unwrap();
+    /// let mut pairs = Vec::new();
+    /// grid.for_each_pair_slots(0.02, |s, range| {
+    ///     for t in range {
+    ///         let (i, j) = (grid.order()[s] as usize, grid.order()[t] as usize);
+    ///         if (pts[j] - pts[i]).norm() <= 0.02 {
+    ///             pairs.push((i.min(j), i.max(j)));
+    ///         }
+    ///     }
+    /// });
+    /// assert_eq!(pairs, [(0, 1)]);
+    /// ```
+    pub fn for_each_pair_slots(&self, r: f32, mut f: impl FnMut(usize, std::ops::Range<usize>)) {
         for s in 0..self.ids.len() {
             let p = self.point(s);
             let (lo, hi) = (p.map(|c| c - r), p.map(|c| c + r));
-            let i = self.ids[s] as usize;
+            // Cell rows that follow each other in storage (a box spanning the grid's
+            // whole `x` extent) go out as one range.
+            let mut run: Option<std::ops::Range<usize>> = None;
             self.for_each_range(&lo, &hi, |range| {
-                for t in range.start.max(s + 1)..range.end {
-                    let d = Vector3::new(self.xs[t] - p.x, self.ys[t] - p.y, self.zs[t] - p.z);
-                    if d.norm_squared() <= r2 {
-                        f(i, self.ids[t] as usize, &d);
+                let first = range.start.max(s + 1);
+                if first >= range.end {
+                    return;
+                }
+                match &mut run {
+                    Some(run) if run.end == first => run.end = range.end,
+                    _ => {
+                        if let Some(done) = run.replace(first..range.end) {
+                            f(s, done);
+                        }
                     }
                 }
             });
+            if let Some(done) = run {
+                f(s, done);
+            }
         }
     }
 
@@ -610,6 +669,21 @@ mod tests {
                 .filter(|&(i, j)| (pts[i] - pts[j]).norm_squared() <= r * r)
                 .collect();
             assert_eq!(got, want, "{ctx}");
+            // The slot ranges behind it: increasing, non-empty, above `s`, never adjacent.
+            let mut last: Option<(usize, std::ops::Range<usize>)> = None;
+            grid.for_each_pair_slots(r, |s, range| {
+                assert!(
+                    s < range.start && range.start < range.end,
+                    "{ctx}: {s} {range:?}"
+                );
+                if let Some((ls, lr)) = &last {
+                    assert!(
+                        *ls < s || (*ls == s && lr.end < range.start),
+                        "{ctx}: {ls} {lr:?} {s} {range:?}"
+                    );
+                }
+                last = Some((s, range));
+            });
             for _ in 0..20 {
                 let c = Point::from(unit(&mut rng) * rng.random_range(0.0..half));
                 let e = Vector3::new(
