@@ -36,7 +36,7 @@ pub struct PairScores {
 
 /// Scores every pair of oriented points between `params.min_width` and
 /// `params.max_width()` apart with the antipodal metric, visiting only nearby pairs
-/// through a uniform grid ([`vantage_perception::PointGrid::for_each_pair_within`]),
+/// through a uniform grid ([`vantage_perception::PointGrid::for_each_pair_slots`]),
 /// and keeps the best.
 ///
 /// Normals need not be unit length; points with a non-finite coordinate or a zero or
