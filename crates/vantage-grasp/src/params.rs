@@ -98,7 +98,8 @@ pub struct GraspParams {
     /// voxel-sized patch, so a pair whose points sit off each other's normals by part
     /// of a voxel (on a thin wall this costs tens of degrees) is scored at the
     /// contacts inside the two patches. The default, half the voxel, keeps every
-    /// contact inside the voxel its point stands for; 0 turns refinement off.
+    /// contact within half a voxel of the point that stands for its patch, on that
+    /// point's tangent plane; 0 turns refinement off.
     pub refine_offset: f32,
     /// Pairs up to this many degrees below `quality_threshold` are refined (and kept
     /// when refinement lifts them to the threshold); 40 by default.
