@@ -52,6 +52,14 @@ pub struct DatagenArgs {
     seed: u64,
 }
 
+/// Arguments of `vantage relabel`.
+#[derive(Args)]
+pub struct RelabelArgs {
+    /// Raw data set directories (written by `vantage datagen`), rewritten in place.
+    #[arg(long, required = true, num_args = 1..)]
+    data: Vec<PathBuf>,
+}
+
 /// Arguments of `vantage train`.
 #[derive(Args)]
 pub struct TrainArgs {
@@ -217,6 +225,21 @@ pub fn datagen(args: DatagenArgs, robot: &Arc<Robot>, config: &EpisodeConfig) ->
         seconds / data.samples.len().max(1) as f64,
         args.out.display()
     );
+    Ok(())
+}
+
+pub fn relabel(args: RelabelArgs) -> Result<()> {
+    for dir in &args.data {
+        let mut data = Dataset::load(dir).with_context(|| format!("loading {}", dir.display()))?;
+        let changed = data.relabel();
+        data.save(dir)
+            .with_context(|| format!("saving {}", dir.display()))?;
+        println!(
+            "{}: {changed} of {} labels changed",
+            dir.display(),
+            data.labels.len()
+        );
+    }
     Ok(())
 }
 

@@ -68,6 +68,9 @@ enum Command {
     },
     /// Generate labelled raw training data (fused clouds + per-direction outcomes).
     Datagen(commands::DatagenArgs),
+    /// Recompute the labels of raw data sets from their stored outcomes (after a
+    /// change of the labelling rule; no new data generation).
+    Relabel(commands::RelabelArgs),
     /// Train the learned policy from raw data: states -> PCA -> LDA -> softmax.
     Train(commands::TrainArgs),
     /// Evaluate the policies on the test objects (the paper's protocol).
@@ -148,6 +151,7 @@ fn run() -> Result<bool> {
             return Ok(trace.success);
         }
         Command::Datagen(args) => commands::datagen(args, &robot, &config)?,
+        Command::Relabel(args) => commands::relabel(args)?,
         Command::Train(args) => commands::train(args)?,
         Command::Evaluate(args) => commands::evaluate(args, &robot, &config)?,
     }

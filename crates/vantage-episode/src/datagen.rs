@@ -251,7 +251,11 @@ fn try_sample(
         target = next;
     }
     let outcomes = explore_directions(params, seed, &io, robot, &sphere, &target, step_rad)?;
-    let label = assign_label(&outcomes.map(|o| o.to_label_outcome()), params.step_limit());
+    let label = assign_label(
+        &outcomes.map(|o| o.to_label_outcome()),
+        params.step_limit(),
+        seed,
+    );
     let c = sphere.centre;
     let sample = RawSample {
         object: io.scene.object_name.clone(),
@@ -377,13 +381,17 @@ mod tests {
         let a = generate(&params, &robot, &config, &|| {}).unwrap();
         let b = generate(&params, &robot, &config, &|| {}).unwrap();
         assert_eq!(a, b, "params {params:?}");
+        // Relabelling recomputes the same labels from the stored outcomes.
+        let mut relabelled = a.clone();
+        assert_eq!(relabelled.relabel(), 0);
+        assert_eq!(relabelled, a);
         assert_eq!(a.samples.len(), 2);
         assert_eq!(a.step_limit, 3);
         for (s, l) in a.samples.iter().zip(&a.labels) {
             assert!(!s.object_cloud.is_empty(), "seed {}", s.seed);
             assert_eq!(
                 l.label,
-                assign_label(&l.outcomes.map(|o| o.to_label_outcome()), 3)
+                assign_label(&l.outcomes.map(|o| o.to_label_outcome()), 3, s.seed)
             );
             for o in &l.outcomes {
                 assert!(o.steps.is_none_or(|k| (1..=3).contains(&k)), "{o:?}");

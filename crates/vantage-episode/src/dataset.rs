@@ -259,6 +259,24 @@ struct LabelsFile {
 }
 
 impl Dataset {
+    /// Recomputes every label from its stored outcomes with [`vantage_policy::assign_label`]
+    /// (tie seed: the sample's seed, as data generation does) and returns how many
+    /// changed. The outcomes do not depend on the labelling rule, so after a change of
+    /// that rule this gives the labels a new generation would write, without one.
+    pub fn relabel(&mut self) -> usize {
+        let mut changed = 0;
+        for (sample, label) in self.samples.iter().zip(&mut self.labels) {
+            let new = vantage_policy::assign_label(
+                &label.outcomes.map(|o| o.to_label_outcome()),
+                self.step_limit,
+                sample.seed,
+            );
+            changed += usize::from(new != label.label);
+            label.label = new;
+        }
+        changed
+    }
+
     /// Writes the data set into `dir` (created if missing; its three files replaced).
     pub fn save(&self, dir: &Path) -> Result<(), DatasetError> {
         let io = |path: &Path| {

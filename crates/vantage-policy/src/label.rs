@@ -1,6 +1,8 @@
 //! Label assignment for automatically generated training samples (the paper's
 //! Appendix A).
 
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use vantage_core::Direction;
 
 /// What exploring from one sample's viewpoint in one first direction achieved.
@@ -13,16 +15,21 @@ pub struct DirectionOutcome {
     pub quality: f32,
 }
 
-/// The label of a sample: the first direction that reaches a good grasp in the
-/// fewest steps.
+/// The label of a sample: the direction that reaches a good grasp in the fewest
+/// steps.
 ///
 /// - A direction that never reached a good grasp, or reached one only after more
 ///   than `step_limit` steps, counts as `step_limit + 1` steps: it loses to every
 ///   direction that reached one, and when no direction did the label falls to the
 ///   best quality seen.
 /// - Ties in steps are broken by the higher quality (a NaN quality counts as the
-///   lowest); remaining ties by the lowest direction index (N first), so the label
-///   is deterministic.
+///   lowest).
+/// - Directions still tied (the same steps and exactly the same quality) are drawn
+///   from uniformly with `ChaCha8Rng::seed_from_u64(tie_seed)` (datagen passes the
+///   sample's seed), so the label is deterministic but does not favour an index.
+///   Exact ties are common: refined contacts of a prism's opposite faces score
+///   exactly 180 from several directions, and taking the lowest index sent those
+///   samples to N.
 ///
 /// ```
 /// use vantage_policy::{Direction, DirectionOutcome, assign_label};
@@ -30,9 +37,9 @@ pub struct DirectionOutcome {
 /// let mut outcomes = [miss; 8];
 /// outcomes[Direction::E.index()] = DirectionOutcome { steps: Some(3), quality: 0.9 };
 /// outcomes[Direction::S.index()] = DirectionOutcome { steps: Some(2), quality: 0.7 };
-/// assert_eq!(assign_label(&outcomes, 5), Direction::S);
+/// assert_eq!(assign_label(&outcomes, 5, 0), Direction::S);
 /// ```
-pub fn assign_label(outcomes: &[DirectionOutcome; 8], step_limit: u32) -> Direction {
+pub fn assign_label(outcomes: &[DirectionOutcome; 8], step_limit: u32, tie_seed: u64) -> Direction {
     let unreached = step_limit.saturating_add(1);
     let key = |o: &DirectionOutcome| {
         let steps = o.steps.map_or(unreached, |s| s.min(unreached));
@@ -43,17 +50,18 @@ pub fn assign_label(outcomes: &[DirectionOutcome; 8], step_limit: u32) -> Direct
         };
         (steps, quality)
     };
-    let mut best = 0;
-    let mut best_key = key(&outcomes[0]);
-    for (i, o) in outcomes.iter().enumerate().skip(1) {
-        let k = key(o);
-        // Strictly better only: equal keys keep the lower index.
-        if k.0 < best_key.0 || (k.0 == best_key.0 && k.1 > best_key.1) {
-            best = i;
-            best_key = k;
-        }
-    }
-    Direction::ALL[best]
+    let better = |k: (u32, f32), than: (u32, f32)| k.0 < than.0 || (k.0 == than.0 && k.1 > than.1);
+    let best = outcomes
+        .iter()
+        .map(key)
+        .reduce(|b, k| if better(k, b) { k } else { b })
+        .unwrap_or((unreached, f32::NEG_INFINITY));
+    let tied: Vec<usize> = (0..8).filter(|&i| key(&outcomes[i]) == best).collect();
+    let pick = match tied.len() {
+        1 => tied[0],
+        n => tied[ChaCha8Rng::seed_from_u64(tie_seed).random_range(0..n)],
+    };
+    Direction::ALL[pick]
 }
 
 #[cfg(test)]
@@ -79,7 +87,7 @@ mod tests {
             (Direction::NW, Some(4), 0.99),
             (Direction::SE, Some(1), 0.61),
         ]);
-        assert_eq!(assign_label(&o, 5), Direction::SE);
+        assert_eq!(assign_label(&o, 5, 0), Direction::SE);
     }
 
     #[test]
@@ -89,27 +97,43 @@ mod tests {
             (Direction::W, Some(2), 0.95),
             (Direction::E, Some(2), 0.8),
         ]);
-        assert_eq!(assign_label(&o, 5), Direction::W);
+        assert_eq!(assign_label(&o, 5, 0), Direction::W);
     }
 
     #[test]
-    fn full_tie_takes_lowest_index() {
-        let o = with(&[(Direction::E, Some(2), 0.8), (Direction::SW, Some(2), 0.8)]);
-        assert_eq!(assign_label(&o, 5), Direction::SW);
-        // All identical: N.
-        assert_eq!(assign_label(&[MISS; 8], 5), Direction::N);
+    fn full_ties_are_drawn_from_by_the_seed() {
+        let o = with(&[
+            (Direction::E, Some(2), 0.8),
+            (Direction::SW, Some(2), 0.8),
+            (Direction::N, Some(2), 0.7),
+        ]);
+        let mut counts = [0usize; 8];
+        for seed in 0..400 {
+            let label = assign_label(&o, 5, seed);
+            assert_eq!(label, assign_label(&o, 5, seed), "seed {seed}");
+            counts[label.index()] += 1;
+        }
+        // Only the two tied directions, each about half of the time.
+        let (e, sw) = (counts[Direction::E.index()], counts[Direction::SW.index()]);
+        assert_eq!(e + sw, 400, "{counts:?}");
+        assert!((150..=250).contains(&e), "{counts:?}");
+        // All identical: any of the 8, depending on the seed.
+        let all: std::collections::HashSet<_> = (0..200)
+            .map(|seed| assign_label(&[MISS; 8], 5, seed))
+            .collect();
+        assert_eq!(all.len(), 8);
     }
 
     #[test]
     fn none_reached_takes_best_quality_seen() {
         let o = with(&[(Direction::S, None, 0.4), (Direction::NE, None, 0.45)]);
-        assert_eq!(assign_label(&o, 5), Direction::NE);
+        assert_eq!(assign_label(&o, 5, 0), Direction::NE);
     }
 
     #[test]
     fn reached_beats_unreached_even_with_lower_quality() {
         let o = with(&[(Direction::S, None, 0.9), (Direction::W, Some(5), 0.6)]);
-        assert_eq!(assign_label(&o, 5), Direction::W);
+        assert_eq!(assign_label(&o, 5, 0), Direction::W);
     }
 
     #[test]
@@ -117,7 +141,7 @@ mod tests {
         // Reached only after 7 steps with a limit of 5: same as not reached, so the
         // higher quality of the unreached S wins.
         let o = with(&[(Direction::S, None, 0.5), (Direction::W, Some(7), 0.4)]);
-        assert_eq!(assign_label(&o, 5), Direction::S);
+        assert_eq!(assign_label(&o, 5, 0), Direction::S);
     }
 
     #[test]
@@ -126,6 +150,6 @@ mod tests {
             (Direction::N, Some(1), f32::NAN),
             (Direction::E, Some(1), 0.3),
         ]);
-        assert_eq!(assign_label(&o, 5), Direction::E);
+        assert_eq!(assign_label(&o, 5, 0), Direction::E);
     }
 }
