@@ -192,17 +192,19 @@ pub fn synthesize(
         return Ok(fail(reason, None, 0, 0));
     }
     // With refinement on, pairs up to `refine_margin` below the threshold are
-    // candidates too: refinement can lift them to it.
+    // candidates too: refinement can lift them to it. When `max_candidates` pairs
+    // reach the threshold itself, they are the best `max_candidates` above the
+    // lowered one as well, so the cheaper search (a higher gate from the start) gives
+    // the same result; only otherwise is the search repeated with the lowered threshold.
     let refining = params.refine_offset > 0.0;
-    let search = GraspParams {
-        quality_threshold: if refining {
-            (params.quality_threshold - params.refine_margin).max(0.0)
-        } else {
-            params.quality_threshold
-        },
-        ..params.clone()
-    };
-    let scores = score_unit_pairs(&contacts.points, &contacts.normals, &search)?;
+    let mut scores = score_unit_pairs(&contacts.points, &contacts.normals, params)?;
+    if refining && params.refine_margin > 0.0 && scores.best.len() < params.max_candidates {
+        let lowered = GraspParams {
+            quality_threshold: (params.quality_threshold - params.refine_margin).max(0.0),
+            ..params.clone()
+        };
+        scores = score_unit_pairs(&contacts.points, &contacts.normals, &lowered)?;
+    }
     let pairs_scored = scores.pairs_scored;
     let Some(best) = scores.best_overall else {
         let reason = FailReason::NoPairInWidthRange {
@@ -237,9 +239,15 @@ pub fn synthesize(
         }
     };
     let mut candidates: Vec<Candidate> = scores.best.iter().map(refine).collect();
-    // Best refined quality first; the sort is stable, so equal qualities keep the
-    // scoring's order.
-    candidates.sort_by(|x, y| y.refined.quality.total_cmp(&x.refined.quality));
+    // Best refined quality first; equal qualities keep the scoring's order (best raw
+    // quality first, then by indices, as `scores.best` is sorted).
+    candidates.sort_unstable_by(|x, y| {
+        let raw = |c: &Candidate| (c.pair.quality.to_bits(), c.pair.a, c.pair.b);
+        y.refined
+            .quality
+            .total_cmp(&x.refined.quality)
+            .then_with(|| raw(y).cmp(&raw(x)))
+    });
     let shown = candidates
         .first()
         .copied()
