@@ -177,7 +177,7 @@ def test_parameter_services_list_get_set_take_effect(synthesizer, rclpy_node, rc
     assert abs(opening - OPENING) < 1e-6 and frame == "world", (opening, frame)
 
     before = vtl.call_service(ex, client, _box_request(), timeout=30.0)
-    assert before.success and before.grasp.quality < 179.9, (before.reason, before.grasp.quality)
+    assert before.success, before.reason
 
     # bad sets are rejected, and change nothing.
     setter = rclpy_node.create_client(SetParameters, base + "set_parameters")
@@ -192,13 +192,14 @@ def test_parameter_services_list_get_set_take_effect(synthesizer, rclpy_node, rc
     (still,), _ = _get_params(rclpy_node, ex, [QUALITY])
     assert still == threshold
 
-    # a good set is accepted, read back, and changes the service's behaviour.
-    results = vtl.call_service(
-        ex, setter, SetParameters.Request(parameters=[ih.parameter(QUALITY, 179.9)]), timeout=10.0
-    ).results
-    assert [r.successful for r in results] == [True], results
-    (now,), _ = _get_params(rclpy_node, ex, [QUALITY])
-    assert abs(now - 179.9) < 1e-9, now
+    # a good set of two parameters is accepted, read back, and changes the service's
+    # behaviour: without contact refinement the box's best pair scores below 179.9
+    # (refined, its opposite faces score exactly 180).
+    good = [ih.parameter(QUALITY, 179.9), ih.parameter("grasp.refine_offset", 0.0)]
+    results = vtl.call_service(ex, setter, SetParameters.Request(parameters=good), timeout=10.0).results
+    assert [r.successful for r in results] == [True, True], results
+    (now, offset), _ = _get_params(rclpy_node, ex, [QUALITY, "grasp.refine_offset"])
+    assert abs(now - 179.9) < 1e-9 and offset == 0.0, (now, offset)
     after = vtl.call_service(ex, client, _box_request(), timeout=30.0)
     nodes.assert_alive()
     assert not after.success, (
