@@ -60,20 +60,22 @@ pub fn refine_pair(
         b: *b,
         quality: pair_quality(a, na, b, nb),
     };
-    // Slide `to` (normal `n_to`) onto the line through `from` along `n_from`.
+    let (Some(u), Some(v)) = (na.try_normalize(0.0), nb.try_normalize(0.0)) else {
+        return best;
+    };
+    let cos = u.dot(&v);
+    // Nearly perpendicular normals: the line meets the plane far away, if at all.
+    if cos.abs() < 1e-3 {
+        return best;
+    }
+    // Slide `to` (unit normal `n_to`) onto the line through `from` along `n_from`.
     let slide = |from: &Point, n_from: &Vector3<f32>, to: &Point, n_to: &Vector3<f32>| {
-        let (u, v) = (n_from.try_normalize(0.0)?, n_to.try_normalize(0.0)?);
-        let cos = u.dot(&v);
-        // Nearly perpendicular normals: the line meets the plane far away, if at all.
-        if cos.abs() < 1e-3 {
-            return None;
-        }
-        let t = (to - from).dot(&v) / cos;
-        let hit = from + u * t;
+        let t = (to - from).dot(n_to) / cos;
+        let hit = from + n_from * t;
         let width = t.abs();
         ((hit - to).norm() <= max_offset && (min_width..=max_width).contains(&width)).then_some(hit)
     };
-    if let Some(b2) = slide(a, na, b, nb) {
+    if let Some(b2) = slide(a, &u, b, &v) {
         let q = pair_quality(a, na, &b2, nb);
         if q > best.quality {
             best = RefinedPair {
@@ -83,7 +85,7 @@ pub fn refine_pair(
             };
         }
     }
-    if let Some(a2) = slide(b, nb, a, na) {
+    if let Some(a2) = slide(b, &v, a, &u) {
         let q = pair_quality(&a2, na, b, nb);
         if q > best.quality {
             best = RefinedPair {
