@@ -7,11 +7,11 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use vantage_core::Direction;
-use vantage_policy::{assign_label, replacement_step};
+use vantage_policy::replacement_step;
 use vantage_sim::{Robot, Viewsphere};
 
 use crate::branch::{mix_seed, next_target, quality, scene_of, view};
-use crate::dataset::{DataProvenance, Dataset, RawOutcome, RawSample, SampleLabel};
+use crate::dataset::{DataProvenance, Dataset, RawOutcome, RawSample, SampleLabel, label_of};
 use crate::{EpisodeConfig, EpisodeError, SimIo, ViewTarget};
 
 /// Parameters of [`generate`]; defaults follow the paper where it gives a value.
@@ -102,7 +102,7 @@ const WALK_SALT: u64 = 0x3A1C;
 /// of the world: one step; a good grasp there counts 1 step; otherwise
 /// `no_random_search` random searches of up to `max_search_step_no` further steps
 /// record the fewest steps (with that grasp's quality), or the best quality seen and
-/// no step count. [`assign_label`] picks the label.
+/// no step count. [`vantage_policy::assign_label`] picks the label.
 ///
 /// Pruning, which does not change any label: every search draws its directions from
 /// its own seed (sample, direction, search index), so a search's trajectory does not
@@ -251,11 +251,7 @@ fn try_sample(
         target = next;
     }
     let outcomes = explore_directions(params, seed, &io, robot, &sphere, &target, step_rad)?;
-    let label = assign_label(
-        &outcomes.map(|o| o.to_label_outcome()),
-        params.step_limit(),
-        seed,
-    );
+    let label = label_of(&outcomes, params.step_limit(), seed);
     let c = sphere.centre;
     let sample = RawSample {
         object: io.scene.object_name.clone(),
@@ -364,6 +360,7 @@ fn explore_directions(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use vantage_policy::assign_label;
 
     #[test]
     fn tiny_generation_is_deterministic_and_labels_match_outcomes() {

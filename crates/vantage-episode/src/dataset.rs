@@ -53,6 +53,13 @@ pub struct RawOutcome {
     pub pruned: bool,
 }
 
+/// A sample's label from its 8 outcomes: [`vantage_policy::assign_label`], exact ties
+/// drawn with the sample's `seed`. Data generation and [`Dataset::relabel`] both label
+/// through this, so relabelling fresh data changes nothing.
+pub(crate) fn label_of(outcomes: &[RawOutcome; 8], step_limit: u32, seed: u64) -> Direction {
+    vantage_policy::assign_label(&outcomes.map(|o| o.to_label_outcome()), step_limit, seed)
+}
+
 impl RawOutcome {
     /// The outcome as [`vantage_policy::assign_label`] reads it: an unreachable
     /// direction never reached a grasp and ranks below every quality.
@@ -259,18 +266,14 @@ struct LabelsFile {
 }
 
 impl Dataset {
-    /// Recomputes every label from its stored outcomes with [`vantage_policy::assign_label`]
-    /// (tie seed: the sample's seed, as data generation does) and returns how many
+    /// Recomputes every label from its stored outcomes as data generation does
+    /// ([`vantage_policy::assign_label`], ties drawn with the sample's seed) and returns how many
     /// changed. The outcomes do not depend on the labelling rule, so after a change of
     /// that rule this gives the labels a new generation would write, without one.
     pub fn relabel(&mut self) -> usize {
         let mut changed = 0;
         for (sample, label) in self.samples.iter().zip(&mut self.labels) {
-            let new = vantage_policy::assign_label(
-                &label.outcomes.map(|o| o.to_label_outcome()),
-                self.step_limit,
-                sample.seed,
-            );
+            let new = label_of(&label.outcomes, self.step_limit, sample.seed);
             changed += usize::from(new != label.label);
             label.label = new;
         }

@@ -50,13 +50,12 @@ pub fn assign_label(outcomes: &[DirectionOutcome; 8], step_limit: u32, tie_seed:
         };
         (steps, quality)
     };
+    let keys = outcomes.map(|o| key(&o));
     let better = |k: (u32, f32), than: (u32, f32)| k.0 < than.0 || (k.0 == than.0 && k.1 > than.1);
-    let best = outcomes
+    let best = keys
         .iter()
-        .map(key)
-        .reduce(|b, k| if better(k, b) { k } else { b })
-        .unwrap_or((unreached, f32::NEG_INFINITY));
-    let tied: Vec<usize> = (0..8).filter(|&i| key(&outcomes[i]) == best).collect();
+        .fold(keys[0], |b, &k| if better(k, b) { k } else { b });
+    let tied: Vec<usize> = (0..8).filter(|&i| keys[i] == best).collect();
     let pick = match tied.len() {
         1 => tied[0],
         n => tied[ChaCha8Rng::seed_from_u64(tie_seed).random_range(0..n)],
