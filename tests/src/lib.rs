@@ -56,12 +56,7 @@ pub fn release_bin(name: &str) -> anyhow::Result<PathBuf> {
 
 /// A DDS context on `domain_id`, this host only (as the children get).
 pub fn context(domain_id: u16) -> anyhow::Result<Context> {
-    Ok(DdsSettings {
-        domain_id,
-        range: DiscoveryRange::Localhost,
-        send_rate_mbps: vantage_ros::context::DEFAULT_SEND_RATE_MBPS,
-    }
-    .context()?)
+    Ok(DdsSettings::new(domain_id, DiscoveryRange::Localhost).context()?)
 }
 
 /// Node processes on one ROS domain; each child's stderr goes to `<log_dir>/<name>.log`.

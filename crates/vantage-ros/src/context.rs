@@ -82,6 +82,23 @@ pub fn oversize_samples_dropped() -> u64 {
 pub const MAX_DOMAIN_ID: u16 = 232;
 
 impl DdsSettings {
+    /// Settings for `domain_id` and `range` with the default send pacing
+    /// ([`DEFAULT_SEND_RATE_MBPS`]), as [`DdsSettings::from_env`] gives when only the
+    /// domain and range are set.
+    ///
+    /// ```
+    /// use vantage_ros::{DdsSettings, DiscoveryRange};
+    /// let s = DdsSettings::new(7, DiscoveryRange::Localhost);
+    /// assert_eq!(s.send_rate_mbps, vantage_ros::context::DEFAULT_SEND_RATE_MBPS);
+    /// ```
+    pub fn new(domain_id: u16, range: DiscoveryRange) -> Self {
+        Self {
+            domain_id,
+            range,
+            send_rate_mbps: DEFAULT_SEND_RATE_MBPS,
+        }
+    }
+
     /// Reads the settings from the environment, with warnings for values accepted but
     /// not fully honoured.
     pub fn from_env() -> Result<(Self, Vec<String>), RosError> {

@@ -21,17 +21,9 @@ use vantage_ros::{DdsSettings, DiscoveryRange, NoParams, NodeHandle, RosArgs, qo
 
 const TIMEOUT: Duration = Duration::from_secs(30);
 
-fn settings(domain_id: u16, range: DiscoveryRange) -> DdsSettings {
-    DdsSettings {
-        domain_id,
-        range,
-        send_rate_mbps: vantage_ros::context::DEFAULT_SEND_RATE_MBPS,
-    }
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn pointcloud_and_trigger_between_two_nodes() {
-    let s = settings(41, DiscoveryRange::Subnet);
+    let s = DdsSettings::new(41, DiscoveryRange::Subnet);
     let args = RosArgs::default();
     let mut a =
         NodeHandle::<NoParams>::with_context(&s.context().unwrap(), "smoke_a", &args).unwrap();
@@ -128,7 +120,7 @@ struct GraspParams {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn parameters_set_through_the_service_are_visible() {
-    let s = settings(42, DiscoveryRange::Localhost);
+    let s = DdsSettings::new(42, DiscoveryRange::Localhost);
     let argv = ["--ros-args", "-p", "rate_hz:=5.0"].map(String::from);
     let (_, args) = RosArgs::parse(argv).unwrap();
     let node =
