@@ -3,13 +3,7 @@
 //! `/viewsphere/step`; episodes end with the in-process runner's `/grasp_result`, and a
 //! step the arm cannot execute ends the episode with the executor's reason.
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
-mod same_episode;
+use crate::same_episode;
 
 use std::sync::Arc;
 use std::time::Duration;

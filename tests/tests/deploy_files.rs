@@ -6,12 +6,6 @@
 //! file a protocol names. (`tests/run_all.sh` builds the image where a Docker daemon is
 //! reachable.)
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;

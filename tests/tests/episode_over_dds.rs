@@ -2,13 +2,7 @@
 //! `/viewpoint_policy/start_episode` end with the `/grasp_result` of the in-process
 //! runner for the same object, seed and policy.
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
-mod same_episode;
+use crate::same_episode;
 
 use std::sync::Arc;
 use std::time::Duration;

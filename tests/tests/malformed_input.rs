@@ -2,12 +2,6 @@
 //! stitcher, which keeps serving; `/synthesize_grasp` with bad clouds answers
 //! `success = false` with a reason, promptly.
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
 use std::time::{Duration, Instant};
 
 use vantage_integration_tests::{Nodes, context};

@@ -2,12 +2,6 @@
 //! parameters (unknown keys and wrong types are errors) and equals `Default`; its
 //! comments describe every parameter, and the parameter rules name only real keys.
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
 use std::fmt::Debug;
 use std::path::PathBuf;
 

@@ -1,12 +1,6 @@
 //! The four nodes' logic chained without DDS (the messages they would exchange are
 //! passed by hand): an episode through the node logic equals the in-process runner's.
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 

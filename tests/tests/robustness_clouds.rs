@@ -6,12 +6,6 @@
 //! A cloud is "fused" when `/stitcher/object_points` arrives with its stamp: the test
 //! re-publishes the camera's latest `/tf` at that stamp, so the lookup succeeds.
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
 use std::time::{Duration, Instant};
 
 use vantage_integration_tests::{Nodes, context};

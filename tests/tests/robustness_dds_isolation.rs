@@ -4,12 +4,6 @@
 //! camera's clouds (told apart by image size), and each domain's `/synthesize_grasp`
 //! answers only there.
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
 use std::time::{Duration, Instant};
 
 use vantage_integration_tests::{Nodes, context};

@@ -4,17 +4,9 @@
 //! episode equals the in-process one. Killing the policy itself loses its episode (no
 //! result); after its restart the next episode succeeds.
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
-mod robustness;
-
 use std::time::Duration;
 
-use robustness::{Episodes, in_process, spawn, spawn_all};
+use crate::robustness::{Episodes, in_process, spawn, spawn_all};
 use vantage_integration_tests::Nodes;
 use vantage_msgs::builtin_interfaces::Time;
 

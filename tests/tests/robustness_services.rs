@@ -9,18 +9,10 @@
 //!   it and ignores the old episode's next step, that episode fails with a clear reason
 //!   (no views within `observe_timeout_s`), and the next episode succeeds.
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
-mod robustness;
-
 use std::time::{Duration, Instant};
 
+use crate::robustness::{Episodes, in_process, spawn_all};
 use grasp_synthesizer::{GraspService, GraspSynthesizerParams};
-use robustness::{Episodes, in_process, spawn_all};
 use vantage_integration_tests::{Nodes, context, cube_surface};
 use vantage_msgs::builtin_interfaces::Time;
 use vantage_msgs::encode_cloud;

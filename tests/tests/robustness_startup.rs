@@ -3,12 +3,6 @@
 //! parameters and out-of-range values. Each stops the node within seconds with a
 //! non-zero exit and ONE stderr line naming the file (or `-p`), the key and the problem.
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};

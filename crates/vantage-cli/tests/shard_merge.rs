@@ -2,12 +2,6 @@
 //! processes of the built CLI, merged with `vantage merge`, equal the unsharded run
 //! except for the wall-clock fields (`DATASET_WALL_CLOCK`, `RESULTS_WALL_CLOCK`).
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};

@@ -1,12 +1,6 @@
 //! A new user's first run: `vantage evaluate --objects path/to/mesh.obj` from a
 //! directory outside the repository (issue 17, "user meshes end to end").
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

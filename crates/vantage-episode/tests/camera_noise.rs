@@ -1,8 +1,3 @@
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
 //! The evaluation with a realistic camera (docs/EVALUATION.md, "A realistic
 //! camera"): off by default it is the committed evaluation; on, a view's noise is a
 //! function of the scene seed and the view index only, and a noisy evaluation keeps

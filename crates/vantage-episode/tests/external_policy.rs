@@ -3,12 +3,6 @@
 //! same trace, view for view, including workspace violations, and the committed
 //! evaluation's heuristic outcomes.
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 

@@ -3,12 +3,6 @@
 //! a step from every earlier view, unless no direction that avoids a revisit was
 //! reachable; the paper's loop (`no_revisit = false`) may revisit.
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 

@@ -6,12 +6,6 @@
 //! strings are a u32 length including the NUL, the bytes and the NUL; sequences are a u32
 //! count and the elements.
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
 use byteorder::LittleEndian;
 use vantage_core::Point;
 use vantage_msgs::builtin_interfaces::Time;

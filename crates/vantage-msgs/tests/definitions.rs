@@ -6,12 +6,6 @@
 //! The serde field order of each type is checked against its descriptor, and the kind
 //! of each serialized value against the descriptor's type.
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
 use std::path::{Path, PathBuf};
 
 use serde_yaml::Value;

@@ -1,11 +1,5 @@
 //! PointCloud2 encode/decode: round trips and every validation failure class.
 
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test reports a failure by panicking with its message"
-)]
-
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use vantage_core::{Cloud, Point};

@@ -2,7 +2,7 @@
 //! timeouts, and a test node that starts episodes and reads `/grasp_result`.
 
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use vantage_episode::{EpisodeConfig, EpisodeTrace, run_sim_episode};
 use vantage_integration_tests::{Nodes, context};
@@ -10,8 +10,10 @@ use vantage_msgs::builtin_interfaces::Time;
 use vantage_msgs::vantage_msgs::{
     GraspResult, StartEpisode, StartEpisodeRequest, StartEpisodeResponse,
 };
-use vantage_ros::ros2_client::{Client, Subscription};
-use vantage_ros::{NoParams, NodeHandle, RosArgs, RosError, qos};
+use vantage_ros::ros2_client::Subscription;
+use vantage_ros::{NoParams, NodeHandle, RosArgs, qos};
+
+use crate::same_episode::{StartClient, start_episode};
 
 /// The four nodes, in start order.
 pub const NODES: [&str; 4] = [
@@ -58,7 +60,7 @@ pub fn in_process(object: &str, seed: u64, policy: &str) -> EpisodeTrace {
 pub struct Episodes {
     pub node: NodeHandle<NoParams>,
     results: Subscription<GraspResult>,
-    start: Client<StartEpisodeRequest, StartEpisodeResponse>,
+    start: StartClient,
 }
 
 impl Episodes {
@@ -80,41 +82,14 @@ impl Episodes {
         }
     }
 
-    /// Calls `start_episode` (discovery included, 30 s at most). A request sent just
-    /// after the policy restarted is lost (the dead server's match keeps
-    /// `wait_for_service` satisfied and the new one has not matched this client yet), so
-    /// it is re-sent after 2 s, 4 s, ...; a refusal "already running" of a re-sent one
-    /// means an earlier one got through (its reply was lost) and counts as accepted.
+    /// Calls `start_episode`, re-sent while lost (discovery included, 30 s at most).
     pub async fn start(&self, object: &str, seed: u64, policy: &str) -> StartEpisodeResponse {
         let req = StartEpisodeRequest {
             object: object.into(),
             seed,
             policy: policy.into(),
         };
-        let deadline = Instant::now() + Duration::from_secs(30);
-        let mut attempt = Duration::from_secs(2);
-        let mut resent = false;
-        loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            match self
-                .node
-                .call(&self.start, req.clone(), attempt.min(left))
-                .await
-            {
-                Ok(r) if resent && r.reason == "an episode is already running" => {
-                    return StartEpisodeResponse {
-                        accepted: true,
-                        reason: String::new(),
-                    };
-                }
-                Ok(r) => return r,
-                Err(RosError::Timeout { .. }) if attempt < left => {
-                    attempt *= 2;
-                    resent = true;
-                }
-                Err(e) => panic!("start_episode {object} {seed}: {e}"),
-            }
-        }
+        start_episode(&self.node, &self.start, req, Duration::from_secs(30)).await
     }
 
     /// The first `/grasp_result` of `object`/`seed` stamped after `after`.

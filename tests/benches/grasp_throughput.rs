@@ -4,7 +4,7 @@
 //! 2 400), reporting calls/s and per-call latency percentiles. Every reply must equal
 //! the first reply to the same request (stamps aside).
 //!
-//! `cargo run --release -p vantage-integration-tests --bin grasp_throughput [calls]`
+//! `cargo bench -p vantage-integration-tests --bench grasp_throughput -- [calls]`
 
 use std::time::{Duration, Instant};
 
@@ -36,7 +36,7 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() -> anyhow::Result<()> {
-    let calls: usize = match std::env::args().nth(1) {
+    let calls: usize = match std::env::args().skip(1).find(|a| a != "--bench") {
         Some(s) => s.parse().map_err(|e| anyhow::anyhow!("calls {s:?}: {e}"))?,
         None => 100,
     };

@@ -3,7 +3,7 @@
 //! and measures latency from the header stamp to receipt (which includes the render
 //! time: the node stamps a view before rendering it). 640x480 and 320x240, ~10 s each.
 //!
-//! `cargo run --release -p vantage-integration-tests --bin cloud_delivery [seconds]`
+//! `cargo bench -p vantage-integration-tests --bench cloud_delivery -- [seconds]`
 
 use std::time::{Duration, Instant};
 
@@ -87,7 +87,7 @@ async fn measure(width: u32, height: u32, secs: f64) -> anyhow::Result<()> {
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() -> anyhow::Result<()> {
-    let secs: f64 = match std::env::args().nth(1) {
+    let secs: f64 = match std::env::args().skip(1).find(|a| a != "--bench") {
         Some(s) => s
             .parse()
             .map_err(|e| anyhow::anyhow!("seconds {s:?}: {e}"))?,

@@ -6,17 +6,17 @@
 
 use std::time::Duration;
 
-use ros2_client::rcl_interfaces::{
-    GetParametersRequest, GetParametersResponse, ListParametersRequest, ListParametersResponse,
-    SetParametersRequest, SetParametersResponse,
-};
-use ros2_client::{Name, Parameter, ParameterValue, ServiceMapping, ServiceTypeName};
 use serde::{Deserialize, Serialize};
 use vantage_core::Point;
 use vantage_msgs::sensor_msgs::PointCloud2;
 use vantage_msgs::std_msgs::Header;
 use vantage_msgs::std_srvs::{Trigger, TriggerRequest, TriggerResponse};
 use vantage_msgs::{DecodedCloud, encode_xyz};
+use vantage_ros::ros2_client::rcl_interfaces::{
+    GetParametersRequest, GetParametersResponse, ListParametersRequest, ListParametersResponse,
+    SetParametersRequest, SetParametersResponse,
+};
+use vantage_ros::ros2_client::{Name, Parameter, ParameterValue, ServiceMapping, ServiceTypeName};
 use vantage_ros::{DdsSettings, DiscoveryRange, NoParams, NodeHandle, RosArgs, qos};
 
 const TIMEOUT: Duration = Duration::from_secs(30);
