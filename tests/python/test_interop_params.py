@@ -164,6 +164,28 @@ CASES = {
         atomic_bad=[("episode.step_deg", 25.0), ("scene.max_polar_deg", 91.0)],
         read_only={"urdf": "/tmp/other.urdf"},
     ),
+    "arm_commander": Case(
+        rejected=[
+            ("timeout_slack", 0.5),
+            ("timeout_slack", NAN),
+            ("timeout_slack", "long"),
+            ("server_timeout_s", 0.0),
+            ("max_polar_deg", 95.0),
+            ("motion.max_velocity", -1.0),
+            ("motion.waypoint_deg", 0.0),
+            ("motion.max_joint_jump", 8.0),
+            ("no_such_parameter", 1.0),
+        ],
+        accepted=("motion.max_velocity", 0.25, 0.5),
+        atomic_good=[("timeout_slack", 3.0), ("motion.waypoint_deg", 1.0)],
+        atomic_bad=[("timeout_slack", 4.0), ("motion.max_acceleration", 0.0)],
+        read_only={
+            "urdf": "/tmp/other.urdf",
+            "world_frame": "map",
+            "follow_joint_trajectory_action": "/other/follow_joint_trajectory",
+        },
+        float_ranges={"timeout_slack": (1.0, 100.0)},
+    ),
 }
 
 

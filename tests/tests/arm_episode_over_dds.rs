@@ -15,6 +15,7 @@ use vantage_ros::{NoParams, NodeHandle, RosArgs, qos};
 
 const EQUAL_DOMAIN: u16 = 73;
 const FAIL_DOMAIN: u16 = 74;
+const IK_DOMAIN: u16 = 75;
 const NODES: [&str; 3] = ["stitcher", "grasp_synthesizer", "viewpoint_policy"];
 
 /// The node set with camera_sim as the arm's controller only, and arm_commander with
@@ -79,26 +80,23 @@ async fn episodes_through_the_trajectory_action_equal_in_process_episodes() {
     assert!(nodes.all_running());
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_step_without_an_action_server_ends_the_episode_with_the_reason() {
-    let arm_args = [
-        "-p",
-        "follow_joint_trajectory_action:=/nobody/follow_joint_trajectory",
-        "-p",
-        "server_timeout_s:=1.0",
-    ];
-    let mut nodes = start("arm_episode_failure", FAIL_DOMAIN, &arm_args);
-    let ctx = context(FAIL_DOMAIN).unwrap();
-    let mut node =
-        NodeHandle::<NoParams>::with_context(&ctx, "arm_failure_test", &RosArgs::default())
-            .unwrap();
+/// Runs drill 3 (its start view has no good grasp, so it needs a step) with
+/// arm_commander given `arm_args`, and returns its `/grasp_result`, how long it took and
+/// the node set; asserts the episode failed and every node still runs.
+async fn failed_first_step(
+    test: &str,
+    domain: u16,
+    arm_args: &[&str],
+) -> (GraspResult, Duration, Nodes) {
+    let mut nodes = start(test, domain, arm_args);
+    let ctx = context(domain).unwrap();
+    let mut node = NodeHandle::<NoParams>::with_context(&ctx, test, &RosArgs::default()).unwrap();
     let results = node
         .subscription::<GraspResult>("/grasp_result", qos::transient_local())
         .unwrap();
     let client = node
         .client::<StartEpisode>("/viewpoint_policy/start_episode")
         .unwrap();
-    // drill 3 needs a step (the start view has no good grasp).
     let asked = std::time::Instant::now();
     let got = same_episode::run_episode(
         &node,
@@ -108,7 +106,21 @@ async fn a_step_without_an_action_server_ends_the_episode_with_the_reason() {
         Duration::from_secs(180),
     )
     .await;
+    let took = asked.elapsed();
     assert!(!got.success, "{got:?}");
+    assert!(nodes.all_running());
+    (got, took, nodes)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_step_without_an_action_server_ends_the_episode_with_the_reason() {
+    let arm_args = [
+        "-p",
+        "follow_joint_trajectory_action:=/nobody/follow_joint_trajectory",
+        "-p",
+        "server_timeout_s:=1.0",
+    ];
+    let (got, took, nodes) = failed_first_step("arm_episode_failure", FAIL_DOMAIN, &arm_args).await;
     assert!(
         got.reason.contains("the arm did not execute step 1")
             && got
@@ -118,15 +130,33 @@ async fn a_step_without_an_action_server_ends_the_episode_with_the_reason() {
         got.reason
     );
     // Ended by the report, not by the policy's 10 s observe timeout.
-    assert!(
-        asked.elapsed() < Duration::from_secs(9),
-        "{:?}",
-        asked.elapsed()
-    );
+    assert!(took < Duration::from_secs(9), "{took:?}");
     let log = nodes.log("arm_commander");
     assert!(
         log.contains("step 1 failed: no FollowJointTrajectory server"),
         "{log}"
     );
-    assert!(nodes.all_running());
+}
+
+/// A target the arm cannot reach without an IK branch change (here: any joint moving
+/// more than 0.01 rad between 2-degree waypoints) fails in planning, before any goal.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_unreachable_step_ends_the_episode_with_the_planning_reason() {
+    let arm_args = ["-p", "motion.max_joint_jump:=0.01"];
+    let (got, took, nodes) =
+        failed_first_step("arm_episode_unreachable", IK_DOMAIN, &arm_args).await;
+    assert!(
+        got.reason.contains("the arm did not execute step 1")
+            && got
+                .reason
+                .contains("IK: target unreachable or no continuous path"),
+        "{}",
+        got.reason
+    );
+    assert!(took < Duration::from_secs(9), "{took:?}");
+    let log = nodes.log("arm_commander");
+    assert!(log.contains("step 1 failed: IK"), "{log}");
+    // No goal reached the controller (camera_sim logs every motion it starts).
+    let camera = nodes.log("camera_sim");
+    assert!(!camera.contains("FollowJointTrajectory: "), "{camera}");
 }

@@ -3,7 +3,8 @@
 //!   reason, then 8 concurrent clients x 100 calls each get every reply, each equal to
 //!   the in-process answer to their own request (no lost, crossed or wrong replies);
 //! - a client that reads its reply late (after 300 replies to another client) still
-//!   gets it;
+//!   gets it, and so does an action client reading its goal response after 300 goals of
+//!   another;
 //! - `start_episode` while an episode runs is refused with a reason;
 //! - a `/camera_sim/reset_scene` by another client during an episode: the camera applies
 //!   it and ignores the old episode's next step, that episode fails with a clear reason
@@ -15,13 +16,16 @@ use crate::robustness::{Episodes, in_process, spawn_all};
 use grasp_synthesizer::{GraspService, GraspSynthesizerParams};
 use vantage_integration_tests::{Nodes, context, cube_surface};
 use vantage_msgs::builtin_interfaces::Time;
+use vantage_msgs::control_msgs::{
+    DEFAULT_FOLLOW_JOINT_TRAJECTORY_ACTION, FollowJointTrajectory, FollowJointTrajectoryGoal,
+};
 use vantage_msgs::encode_cloud;
 use vantage_msgs::sensor_msgs::PointCloud2;
 use vantage_msgs::std_msgs::Header;
 use vantage_msgs::vantage_msgs::{
     ResetScene, ResetSceneRequest, SynthesizeGrasp, SynthesizeGraspRequest, SynthesizeGraspResponse,
 };
-use vantage_ros::{NoParams, NodeHandle, RosArgs};
+use vantage_ros::{ActionClientOf, NoParams, NodeHandle, RosArgs};
 
 const CLIENTS: usize = 8;
 const CALLS: usize = 100;
@@ -295,7 +299,7 @@ async fn start_while_running_is_refused_and_a_reset_during_an_episode_fails_it_c
 /// late client reads only after 300 replies to the busy one.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_reply_read_after_300_replies_to_another_client_is_not_lost() {
-    const DOMAIN: u16 = 65;
+    const DOMAIN: u16 = 69;
     const OTHER_REPLIES: usize = 300;
     let mut nodes = Nodes::new("robustness_late_reply", DOMAIN).unwrap();
     nodes.spawn("grasp_synthesizer", &[]).unwrap();
@@ -333,5 +337,69 @@ async fn a_reply_read_after_300_replies_to_another_client_is_not_lost() {
     .unwrap_or_else(|_| panic!("no reply {OTHER_REPLIES} replies to another client later"))
     .unwrap();
     assert!(!r.success && r.reason == "object cloud is empty", "{r:?}");
+    assert!(nodes.all_running());
+}
+
+/// An action client's first goal response (discovery included, 20 s at most): goals
+/// are re-sent after 2 s without a response, as a lost first request is (an empty goal,
+/// which camera_sim accepts and aborts at once, so a repeat changes nothing).
+async fn goal_warm_up(node: &NodeHandle<NoParams>, client: &ActionClientOf<FollowJointTrajectory>) {
+    client.goal_client().wait_for_service(node.node()).await;
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while Instant::now() < deadline {
+        let (req, _) = client
+            .send_goal(FollowJointTrajectoryGoal::default())
+            .unwrap();
+        let response = client.goal_client().async_receive_response(req);
+        if let Ok(r) = tokio::time::timeout(Duration::from_secs(2), response).await {
+            assert!(r.unwrap().accepted, "{}: goal refused", node.name());
+            return;
+        }
+    }
+    panic!("{}: no goal response within 20 s", node.name());
+}
+
+/// Regression, the same eviction for actions: an action client's goal, result and
+/// cancel replies reach every client of the action, and each client's reader kept the
+/// services' 100; a goal response read after 100 responses to another client was lost
+/// (so arm_commander would report a timeout for a goal the controller had accepted).
+/// Here the late client reads its goal response after 300 goals of another client.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_goal_response_read_after_300_goals_of_another_client_is_not_lost() {
+    const DOMAIN: u16 = 70;
+    const OTHER_GOALS: usize = 300;
+    let mut nodes = Nodes::new("robustness_late_goal_response", DOMAIN).unwrap();
+    nodes.spawn("camera_sim", &[]).unwrap();
+    nodes.wait_for_logs(" up", Duration::from_secs(30)).unwrap();
+    let contexts = [context(DOMAIN).unwrap(), context(DOMAIN).unwrap()];
+    let mut late =
+        NodeHandle::<NoParams>::with_context(&contexts[0], "late", &RosArgs::default()).unwrap();
+    let mut busy =
+        NodeHandle::<NoParams>::with_context(&contexts[1], "busy", &RosArgs::default()).unwrap();
+    let action = DEFAULT_FOLLOW_JOINT_TRAJECTORY_ACTION;
+    let late_client = late.action_client::<FollowJointTrajectory>(action).unwrap();
+    let busy_client = busy.action_client::<FollowJointTrajectory>(action).unwrap();
+    goal_warm_up(&late, &late_client).await;
+    goal_warm_up(&busy, &busy_client).await;
+
+    let (req, _) = late_client
+        .send_goal(FollowJointTrajectoryGoal::default())
+        .unwrap();
+    for i in 0..OTHER_GOALS {
+        let sent = busy_client.async_send_goal(FollowJointTrajectoryGoal::default());
+        let (_, r) = tokio::time::timeout(Duration::from_secs(30), sent)
+            .await
+            .unwrap_or_else(|_| panic!("busy goal {i}: no response in 30 s"))
+            .unwrap_or_else(|e| panic!("busy goal {i}: {e:?}"));
+        assert!(r.accepted, "busy goal {i}");
+    }
+    let r = tokio::time::timeout(
+        Duration::from_secs(10),
+        late_client.goal_client().async_receive_response(req),
+    )
+    .await
+    .unwrap_or_else(|_| panic!("no goal response {OTHER_GOALS} goals of another client later"))
+    .unwrap();
+    assert!(r.accepted, "{r:?}");
     assert!(nodes.all_running());
 }

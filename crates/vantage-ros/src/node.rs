@@ -400,7 +400,10 @@ impl<P: ServedParams> NodeHandle<P> {
             .map_err(dds("create action server"))
     }
 
-    /// A client of action `A` on `name`, with the QoS of [`NodeHandle::action_server`].
+    /// A client of action `A` on `name`, with the QoS of [`NodeHandle::action_server`]
+    /// except its three services, [`qos::service_replies`]: their replies to every client
+    /// reach every client's reader, as a service client's do (ros2-client takes one QoS
+    /// per service, so the goal, cancel and result requests keep as many; they are few).
     pub fn action_client<A: RosAction>(&mut self, name: &str) -> Result<ActionClientOf<A>, RosError>
     where
         A::Goal: Message,
@@ -409,9 +412,9 @@ impl<P: ServedParams> NodeHandle<P> {
     {
         let name = self.ros_name(name)?;
         let qos = ActionClientQosPolicies {
-            goal_service: qos::services(),
-            result_service: qos::services(),
-            cancel_service: qos::services(),
+            goal_service: qos::service_replies(),
+            result_service: qos::service_replies(),
+            cancel_service: qos::service_replies(),
             feedback_subscription: qos::default(),
             status_subscription: qos::action_status(),
         };
