@@ -292,6 +292,23 @@ async fn start_while_running_is_refused_and_a_reset_during_an_episode_fails_it_c
     assert!(nodes.all_running());
 }
 
+/// The late-reply tests' set-up: node `server` on `domain`, and two test nodes, "late"
+/// and "busy", each its own DDS participant (as two processes would be).
+fn late_and_busy(
+    test: &str,
+    domain: u16,
+    server: &str,
+) -> (Nodes, NodeHandle<NoParams>, NodeHandle<NoParams>) {
+    let mut nodes = Nodes::new(test, domain).unwrap();
+    nodes.spawn(server, &[]).unwrap();
+    nodes.wait_for_logs(" up", Duration::from_secs(30)).unwrap();
+    let node = |name: &str| {
+        let ctx = context(domain).unwrap();
+        NodeHandle::<NoParams>::with_context(&ctx, name, &RosArgs::default()).unwrap()
+    };
+    (nodes, node("late"), node("busy"))
+}
+
 /// Regression: a client that read its reply after more than 100 replies to another
 /// client had arrived never got it (every client's reader receives every client's
 /// replies, and its keep-last history evicted the unread one). Seen in CI as 1 to 5
@@ -301,14 +318,8 @@ async fn start_while_running_is_refused_and_a_reset_during_an_episode_fails_it_c
 async fn a_reply_read_after_300_replies_to_another_client_is_not_lost() {
     const DOMAIN: u16 = 69;
     const OTHER_REPLIES: usize = 300;
-    let mut nodes = Nodes::new("robustness_late_reply", DOMAIN).unwrap();
-    nodes.spawn("grasp_synthesizer", &[]).unwrap();
-    nodes.wait_for_logs(" up", Duration::from_secs(30)).unwrap();
-    let contexts = [context(DOMAIN).unwrap(), context(DOMAIN).unwrap()];
-    let mut late =
-        NodeHandle::<NoParams>::with_context(&contexts[0], "late", &RosArgs::default()).unwrap();
-    let mut busy =
-        NodeHandle::<NoParams>::with_context(&contexts[1], "busy", &RosArgs::default()).unwrap();
+    let (mut nodes, mut late, mut busy) =
+        late_and_busy("robustness_late_reply", DOMAIN, "grasp_synthesizer");
     let late_client = late.client::<SynthesizeGrasp>("/synthesize_grasp").unwrap();
     let busy_client = busy.client::<SynthesizeGrasp>("/synthesize_grasp").unwrap();
     warm_up(&late, &late_client).await;
@@ -368,14 +379,8 @@ async fn goal_warm_up(node: &NodeHandle<NoParams>, client: &ActionClientOf<Follo
 async fn a_goal_response_read_after_300_goals_of_another_client_is_not_lost() {
     const DOMAIN: u16 = 70;
     const OTHER_GOALS: usize = 300;
-    let mut nodes = Nodes::new("robustness_late_goal_response", DOMAIN).unwrap();
-    nodes.spawn("camera_sim", &[]).unwrap();
-    nodes.wait_for_logs(" up", Duration::from_secs(30)).unwrap();
-    let contexts = [context(DOMAIN).unwrap(), context(DOMAIN).unwrap()];
-    let mut late =
-        NodeHandle::<NoParams>::with_context(&contexts[0], "late", &RosArgs::default()).unwrap();
-    let mut busy =
-        NodeHandle::<NoParams>::with_context(&contexts[1], "busy", &RosArgs::default()).unwrap();
+    let (mut nodes, mut late, mut busy) =
+        late_and_busy("robustness_late_goal_response", DOMAIN, "camera_sim");
     let action = DEFAULT_FOLLOW_JOINT_TRAJECTORY_ACTION;
     let late_client = late.action_client::<FollowJointTrajectory>(action).unwrap();
     let busy_client = busy.action_client::<FollowJointTrajectory>(action).unwrap();
