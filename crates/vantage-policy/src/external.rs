@@ -11,7 +11,7 @@ use std::fmt;
 use std::fs;
 use std::io::{self, BufRead, BufReader, Read, Write};
 use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStdin, Command, Stdio};
+use std::process::{Child, ChildStdin, Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
 use std::sync::{Arc, Mutex};
@@ -281,6 +281,8 @@ struct Running {
     stdin: ChildStdin,
     lines: Receiver<io::Result<String>>,
     stderr: Arc<Mutex<String>>,
+    /// The thread filling `stderr`: finished once the program's stderr is closed.
+    stderr_reader: thread::JoinHandle<()>,
 }
 
 impl Running {
@@ -308,7 +310,7 @@ impl Running {
         });
         let stderr = Arc::new(Mutex::new(String::new()));
         let tail = Arc::clone(&stderr);
-        thread::spawn(move || {
+        let stderr_reader = thread::spawn(move || {
             let mut buf = [0u8; 4096];
             while let Ok(n) = err.read(&mut buf) {
                 if n == 0 {
@@ -330,6 +332,7 @@ impl Running {
             stdin,
             lines,
             stderr,
+            stderr_reader,
         })
     }
 
@@ -337,16 +340,37 @@ impl Running {
         self.stderr.lock().map(|s| s.clone()).unwrap_or_default()
     }
 
-    /// The exit status once the program has exited (waiting up to [`EXIT_GRACE`]).
-    fn exit_status(&mut self) -> String {
+    /// The exit status once the program has exited (waiting up to [`EXIT_GRACE`]);
+    /// `None` if it is still running then.
+    fn wait_exit(&mut self) -> Option<Result<ExitStatus, io::Error>> {
         let t0 = Instant::now();
         loop {
             match self.child.try_wait() {
-                Ok(Some(status)) => return status.to_string(),
+                Ok(Some(status)) => return Some(Ok(status)),
                 Ok(None) if t0.elapsed() < EXIT_GRACE => thread::sleep(Duration::from_millis(10)),
-                Ok(None) => return "still running, but its stdout is closed".into(),
-                Err(e) => return format!("status unknown: {e}"),
+                Ok(None) => return None,
+                Err(e) => return Some(Err(e)),
             }
+        }
+    }
+
+    /// The error of a program that exited (or closed its stdout) without answering:
+    /// its status and, once its stderr is read to the end (up to [`EXIT_GRACE`]; the
+    /// reader thread may still hold the last bytes when the exit is seen), its tail.
+    fn exited(&mut self, at: At) -> DecideError {
+        let status = match self.wait_exit() {
+            Some(Ok(status)) => status.to_string(),
+            Some(Err(e)) => format!("status unknown: {e}"),
+            None => "still running, but its stdout is closed".into(),
+        };
+        let t0 = Instant::now();
+        while !self.stderr_reader.is_finished() && t0.elapsed() < EXIT_GRACE {
+            thread::sleep(Duration::from_millis(5));
+        }
+        DecideError::Exited {
+            status,
+            stderr: self.stderr_tail(),
+            at,
         }
     }
 }
@@ -490,19 +514,19 @@ impl ExternalPolicy {
         #[allow(clippy::expect_used, reason = "serializing a Request cannot fail")]
         let line = serde_json::to_string(&request).expect("a request always serializes");
         let sent = writeln!(running.stdin, "{line}").and_then(|()| running.stdin.flush());
-        if let Err(source) = sent
-            && running.child.try_wait().ok().flatten().is_none()
-        {
+        // A program that has exited closes its stdin before the exit can be seen, so a
+        // failed send waits for the exit (regression: under load, a program that exited
+        // at once was reported as a failed send, without its status and stderr).
+        if let Err(source) = sent {
+            if running.wait_exit().is_some() {
+                return Err(running.exited(at));
+            }
             return Err(DecideError::Send { at, source });
         }
         let answer = match running.lines.recv_timeout(timeout) {
             Ok(Ok(line)) => line,
             Ok(Err(_)) | Err(RecvTimeoutError::Disconnected) => {
-                return Err(DecideError::Exited {
-                    status: running.exit_status(),
-                    stderr: running.stderr_tail(),
-                    at,
-                });
+                return Err(running.exited(at));
             }
             Err(RecvTimeoutError::Timeout) => {
                 return Err(DecideError::Timeout {
@@ -682,6 +706,35 @@ mod tests {
     fn exit_without_answer_reports_status_and_stderr() {
         let mut p = sh("echo 'no model file' >&2; exit 3", &[]);
         let err = decide_once(&mut p).unwrap_err();
+        match &err {
+            DecideError::Exited { status, stderr, .. } => {
+                assert!(status.contains('3'), "{status}");
+                assert!(stderr.contains("no model file"), "{stderr}");
+            }
+            other => panic!("{other}"),
+        }
+    }
+
+    /// Regression: a program that closed its stdin and then exited was reported as a
+    /// failed send (the write fails before the exit can be seen), without its status
+    /// and stderr; seen under load with the program above. Made certain here: the
+    /// program answers once, closes its stdin and exits 0.3 s later, and the second
+    /// request is written in between (the pause only orders the race: were the write
+    /// first, the exit would be seen through stdout instead, and the test would pass).
+    #[test]
+    fn regression_a_program_exiting_after_closing_stdin_was_a_failed_send() {
+        let script = r#"read line; echo '{"direction": "N"}'; exec 0<&-; sleep 0.3; echo 'no model file' >&2; exit 3"#;
+        let mut p = sh(script, &[]);
+        assert_eq!(decide_once(&mut p).unwrap(), Direction::N);
+        std::thread::sleep(Duration::from_millis(100));
+        let state = [0.25f32; STATE_LEN];
+        let err = p
+            .try_decide(&Decision {
+                state: &state,
+                step_index: 1,
+                previous: Some(Direction::N),
+            })
+            .unwrap_err();
         match &err {
             DecideError::Exited { status, stderr, .. } => {
                 assert!(status.contains('3'), "{status}");

@@ -68,7 +68,8 @@ pub enum PlanError {
     /// A waypoint (or the target, the last one) cannot be reached.
     #[error("waypoint {index} of {count} unreachable")]
     Unreachable {
-        /// 1-based waypoint index; `count` is the target.
+        /// 1-based waypoint index; `count` is the target, 0 the sphere's pose at the
+        /// start's viewpoint (for a start off the sphere).
         index: usize,
         /// Waypoints in all.
         count: usize,
@@ -141,11 +142,61 @@ fn viewpoint_of(
     Ok(Viewpoint { azimuth, polar })
 }
 
+/// How far a camera pose may be from the sphere's pose at its viewpoint and still count
+/// as on the sphere: 1 mm, and 0.01 rad about any axis (an IK solution is within 1e-4).
+const ON_SPHERE_M: f64 = 1e-3;
+const ON_SPHERE_RAD: f64 = 1e-2;
+
+/// Why [`approach`] failed: the start joints, or the sphere's pose at the start.
+enum Approach {
+    Start(RobotError),
+    Unreachable(WorkspaceViolation),
+}
+
+/// The joint-space line from `start` onto the sphere's camera pose at `from` (IK seeded
+/// from `start`), as points after `start` at most `max_joint_jump` apart in any joint;
+/// `None` when the camera at `start` already is on the sphere there.
+fn approach(
+    robot: &Robot,
+    sphere: &Viewsphere,
+    from: Viewpoint,
+    start: &[f64],
+    motion: &StepMotion,
+) -> Result<Option<Vec<Vec<f64>>>, Approach> {
+    let have = robot.camera_pose(start).map_err(Approach::Start)?;
+    let want = sphere.camera_pose(from);
+    let moved = (have.translation.vector - want.translation.vector).norm();
+    let turned = have.rotation.angle_to(&want.rotation);
+    if moved <= ON_SPHERE_M && turned <= ON_SPHERE_RAD {
+        return Ok(None);
+    }
+    let on = reach(robot, sphere, from, start).map_err(Approach::Unreachable)?;
+    let gap = start
+        .iter()
+        .zip(&on)
+        .map(|(a, b)| (b - a).abs())
+        .fold(0.0, f64::max);
+    let n = ((gap / motion.max_joint_jump).ceil() as usize).max(1);
+    let line = (1..=n)
+        .map(|k| {
+            let t = k as f64 / n as f64;
+            start
+                .iter()
+                .zip(&on)
+                .map(|(a, b)| a + t * (b - a))
+                .collect()
+        })
+        .collect();
+    Ok(Some(line))
+}
+
 /// The trajectory that moves the camera from its pose at `start` (joints) to viewpoint
 /// `target` of `sphere`: waypoints every [`StepMotion::waypoint_deg`] on the great circle
 /// between the two viewpoints, each solved by IK ([`reach`]) from the previous one;
 /// the target itself solved from `start`, exactly as the simulator and the in-process
-/// runner solve a step (so the arm arrives where they put it). Consecutive waypoints
+/// runner solve a step (so the arm arrives where they put it). A camera at `start` that
+/// is not on the sphere (beyond 1 mm or 0.01 rad of its pose there) first moves onto it
+/// in a straight line in joint space, and the rest is solved from there. Consecutive waypoints
 /// must stay within [`StepMotion::max_joint_jump`] of each other (one IK branch, no
 /// flip). Timing: a trapezoidal profile along the path (its length the sum over
 /// segments of the largest joint change) with the velocity limit
@@ -179,6 +230,25 @@ pub fn plan_step(
     let angle = d0.angle(&d1);
     let count = ((angle / motion.waypoint_deg.to_radians()).ceil() as usize).max(1);
     let mut joints: Vec<Vec<f64>> = vec![start.to_vec()];
+    // A camera off the sphere's pose at `from` (a start the simulator never has: the
+    // arm's home, a real arm moved by hand) first moves onto it along a straight line in
+    // joint space, in sub-steps within `max_joint_jump` (a line in joint space changes no
+    // IK branch); the great circle and the target then continue from there.
+    let line = approach(robot, sphere, from, start, motion).map_err(|e| match e {
+        Approach::Start(e) => PlanError::Start(e),
+        Approach::Unreachable(source) => PlanError::Unreachable {
+            index: 0,
+            count,
+            source,
+        },
+    })?;
+    let seed = match line {
+        Some(line) => {
+            joints.extend(line);
+            joints.last().cloned().unwrap_or_else(|| start.to_vec())
+        }
+        None => start.to_vec(),
+    };
     for i in 1..count {
         let t = i as f64 / count as f64;
         let d = (d0 * ((1.0 - t) * angle).sin() + d1 * (t * angle).sin()) / angle.sin();
@@ -194,7 +264,7 @@ pub fn plan_step(
             })?;
         joints.push(q);
     }
-    let last = reach(robot, sphere, target, start).map_err(|source| PlanError::Unreachable {
+    let last = reach(robot, sphere, target, &seed).map_err(|source| PlanError::Unreachable {
         index: count,
         count,
         source,
@@ -202,7 +272,8 @@ pub fn plan_step(
     joints.push(last);
 
     // Path parameter: the largest joint change, summed over segments.
-    let mut lengths = Vec::with_capacity(count);
+    let segments = joints.len() - 1;
+    let mut lengths = Vec::with_capacity(segments);
     for (k, pair) in joints.windows(2).enumerate() {
         let (jump, j) = pair[0]
             .iter()
@@ -216,7 +287,7 @@ pub fn plan_step(
         if jump > motion.max_joint_jump {
             return Err(PlanError::BranchJump {
                 from: k,
-                count,
+                count: segments,
                 joint: robot.joint_names()[j].clone(),
                 jump,
                 max: motion.max_joint_jump,
@@ -230,7 +301,7 @@ pub fn plan_step(
         .map(|l| l.velocity)
         .fold(motion.max_velocity, f64::min);
     let profile = Trapezoid::new(lengths.iter().sum(), velocity, motion.max_acceleration);
-    let mut points: Vec<PlannedPoint> = Vec::with_capacity(count);
+    let mut points: Vec<PlannedPoint> = Vec::with_capacity(segments);
     let mut s = 0.0;
     for (q, len) in joints.into_iter().skip(1).zip(&lengths) {
         s += len;
@@ -396,6 +467,44 @@ mod tests {
         // A start the robot does not have.
         let e = plan_step(&robot, &sphere, &q0[..3], target, &StepMotion::default()).unwrap_err();
         assert!(matches!(e, PlanError::Start(_)), "{e}");
+    }
+
+    /// Regression: from a start whose camera is not on the sphere (here the arm's home;
+    /// the UR driver's home needed `max_joint_jump` 3.2), the first waypoint was refused
+    /// as an IK branch change. Now the arm first moves onto the sphere in a straight line
+    /// in joint space, every sub-step within the jump limit, then along the great circle.
+    #[test]
+    fn regression_a_start_off_the_sphere_was_refused_as_a_branch_jump() {
+        let (robot, sphere, start, _) = setup();
+        let home = robot.home();
+        let motion = StepMotion::default();
+        let from = viewpoint_of(&robot, &sphere, &home).unwrap();
+        let on = reach(&robot, &sphere, from, &home).unwrap();
+        let gap = home
+            .iter()
+            .zip(&on)
+            .map(|(a, b)| (b - a).abs())
+            .fold(0.0, f64::max);
+        assert!(gap > motion.max_joint_jump, "home is on the sphere: {gap}");
+        let target = sphere.step(from, Direction::W, 20f64.to_radians());
+        let plan = plan_step(&robot, &sphere, &home, target, &motion).unwrap();
+        let mut prev = home.clone();
+        for (k, p) in plan.points.iter().enumerate() {
+            let jump = prev
+                .iter()
+                .zip(&p.positions)
+                .map(|(a, b)| (b - a).abs())
+                .fold(0.0, f64::max);
+            assert!(jump <= motion.max_joint_jump + 1e-12, "point {k}: {jump}");
+            prev.clone_from(&p.positions);
+        }
+        let want = reach(&robot, &sphere, target, &on).unwrap();
+        assert_eq!(plan.points.last().unwrap().positions, want);
+        // A start on the sphere keeps its plan: no approach points.
+        let q0 = reach(&robot, &sphere, start, &home).unwrap();
+        let s2 = sphere.step(start, Direction::W, 20f64.to_radians());
+        let on_plan = plan_step(&robot, &sphere, &q0, s2, &motion).unwrap();
+        assert!((10..=11).contains(&on_plan.points.len()));
     }
 
     #[test]
