@@ -16,7 +16,9 @@ fn interval(row: &SummaryRow, k: usize) -> Option<(f64, f64)> {
 use crate::eval::ORACLE;
 
 /// The protocol of `report` restricted to `object` (or `"all"`), for a subtitle:
-/// objects, poses, seed, starts, step limit, the oracle's depth.
+/// objects, poses, seed, starts, step limit, the oracle's depth, and the camera and its
+/// noise ([`crate::camera_summary`]: a noisy run's figures must not read as the
+/// noise-free ones).
 pub fn protocol(report: &EvalReport, object: &str) -> String {
     let p = &report.params;
     let starts = report
@@ -38,8 +40,10 @@ pub fn protocol(report: &EvalReport, object: &str) -> String {
         String::new()
     };
     format!(
-        "{poses}, seed {}: {starts} starts whose first view fails, the same for every method; at most {} steps{oracle}",
-        p.seed, report.max_steps
+        "{poses}, seed {}: {starts} starts whose first view fails, the same for every method; at most {} steps{oracle}; {}",
+        p.seed,
+        report.max_steps,
+        crate::camera_summary(&report.camera, &report.noise)
     )
 }
 
@@ -239,6 +243,29 @@ mod tests {
             );
             assert!(sub.contains("depth 2"), "{name}: {sub}");
             assert!(sub.contains(WHISKERS), "{name}: {sub}");
+            assert!(
+                sub.contains("camera d435_color (640x480, fx 462.0), noise off"),
+                "{name}: {sub}"
+            );
+        }
+        // A noisy run says so in every figure.
+        let mut noisy = report();
+        noisy.camera.intrinsics = vantage_sim::CameraModel::D435Depth.intrinsics();
+        noisy.noise = vantage_sim::NoiseModel::d435(&noisy.camera.intrinsics);
+        for fig in [
+            success_by_object(&noisy).unwrap(),
+            success_vs_steps(&noisy, "all").unwrap(),
+        ] {
+            assert_eq!(fig.layout_problems().unwrap(), Vec::<String>::new());
+            let sub: Vec<&str> = fig
+                .labels(Role::Subtitle)
+                .map(|l| l.text.as_str())
+                .collect();
+            let sub = sub.join(" ");
+            assert!(
+                sub.contains("camera d435_depth (848x480, fx 433.0), noise d435"),
+                "{sub}"
+            );
         }
         let fig5 = &figures[0].1;
         // One whisker (three lines) per bar; the depth-2 oracle has no bar after 5 steps.
