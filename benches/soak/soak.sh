@@ -20,7 +20,7 @@ export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-90}
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 nodes=(camera_sim stitcher grasp_synthesizer viewpoint_policy)
 
-# Exactly what tests/run_all.sh builds (-p, or --bins without --examples, resolves
+# What tests/run_all.sh builds, minus its tests (-p, or --bins without --examples, resolves
 # features differently and rebuilds every crate): nothing to do when it is current.
 cargo build --release --locked --workspace --bins --examples
 mkdir -p "$out"
