@@ -7,21 +7,13 @@
 
 use std::time::{Duration, Instant};
 
-use vantage_integration_tests::{Nodes, context};
+use vantage_integration_tests::{Nodes, context, percentile};
 use vantage_msgs::builtin_interfaces::Time;
 use vantage_msgs::sensor_msgs::PointCloud2;
 use vantage_ros::{NoParams, NodeHandle, RosArgs, qos};
 
 const DOMAIN: u16 = 58;
 const OFFERED_HZ: f64 = 30.0;
-
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let i = ((sorted.len() - 1) as f64 * p).round() as usize;
-    sorted[i.min(sorted.len() - 1)]
-}
 
 async fn measure(width: u32, height: u32, secs: f64) -> anyhow::Result<()> {
     let k = vantage_core::Intrinsics::default();

@@ -8,7 +8,7 @@
 
 use std::time::{Duration, Instant};
 
-use vantage_integration_tests::{Nodes, context, cube_surface};
+use vantage_integration_tests::{Nodes, context, cube_surface, percentile};
 use vantage_msgs::builtin_interfaces::Time;
 use vantage_msgs::encode_cloud;
 use vantage_msgs::std_msgs::Header;
@@ -25,13 +25,6 @@ fn request(n: usize) -> anyhow::Result<SynthesizeGraspRequest> {
         object_points: encode_cloud(header, &cube_surface(0.0, 0.04, n))?,
         ..Default::default()
     })
-}
-
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    sorted
-        .get(((sorted.len().saturating_sub(1)) as f64 * p).round() as usize)
-        .copied()
-        .unwrap_or(f64::NAN)
 }
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]

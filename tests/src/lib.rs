@@ -9,6 +9,15 @@ use std::time::{Duration, Instant};
 use vantage_ros::ros2_client::Context;
 use vantage_ros::{DdsSettings, DiscoveryRange};
 
+/// The `p` quantile (0..=1) of `sorted` (ascending), nearest rank; NaN when empty.
+/// For the benchmarks' latency figures.
+pub fn percentile(sorted: &[f64], p: f64) -> f64 {
+    sorted
+        .get(((sorted.len().saturating_sub(1)) as f64 * p).round() as usize)
+        .copied()
+        .unwrap_or(f64::NAN)
+}
+
 /// The surface of an axis-aligned cube of edge `edge` standing on the table (bottom
 /// 1 mm above z = 0) at `(x, 0)`, with `n` x `n` points on each face (`n >= 2`).
 pub fn cube_surface(x: f32, edge: f32, n: usize) -> vantage_core::Cloud {
