@@ -16,6 +16,7 @@ use vantage_ros::{NoParams, NodeHandle, RosArgs, qos};
 const EQUAL_DOMAIN: u16 = 73;
 const FAIL_DOMAIN: u16 = 74;
 const IK_DOMAIN: u16 = 75;
+const STALL_DOMAIN: u16 = 77;
 const NODES: [&str; 3] = ["stitcher", "grasp_synthesizer", "viewpoint_policy"];
 
 /// The node set with camera_sim as the arm's controller only, and arm_commander with
@@ -159,4 +160,72 @@ async fn an_unreachable_step_ends_the_episode_with_the_planning_reason() {
     // No goal reached the controller (camera_sim logs every motion it starts).
     let camera = nodes.log("camera_sim");
     assert!(!camera.contains("FollowJointTrajectory: "), "{camera}");
+}
+
+/// A controller that accepts every goal and never finishes one (a stalled arm): the
+/// step times out after its trajectory's duration times `timeout_slack`, arm_commander
+/// cancels the goal, and the episode ends with the timeout as its reason.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_goal_that_never_finishes_times_out_is_canceled_and_ends_the_episode() {
+    use vantage_msgs::control_msgs::FollowJointTrajectory;
+    use vantage_ros::ros2_client::AsyncActionServer;
+
+    const STALLED: &str = "/stalled/follow_joint_trajectory";
+    let ctx = context(STALL_DOMAIN).unwrap();
+    let mut controller =
+        NodeHandle::<NoParams>::with_context(&ctx, "stalled_controller", &RosArgs::default())
+            .unwrap();
+    let server = AsyncActionServer::new(
+        controller
+            .action_server::<FollowJointTrajectory>(STALLED)
+            .unwrap(),
+    );
+    let (canceled_tx, canceled_rx) = tokio::sync::oneshot::channel();
+    let stalled = tokio::spawn(async move {
+        let _controller = controller;
+        let mut executing = Vec::new();
+        let mut canceled_tx = Some(canceled_tx);
+        loop {
+            tokio::select! {
+                new = server.receive_new_goal() => {
+                    let handle = new.unwrap();
+                    let accepted = server.accept_goal(handle).await.unwrap();
+                    executing.push(server.start_executing_goal(accepted).await.unwrap());
+                }
+                cancel = server.receive_cancel_request() => {
+                    let cancel = cancel.unwrap();
+                    let ids: Vec<_> = executing.iter().map(|g| g.goal_id()).collect();
+                    let hit: Vec<_> = ids.iter().copied().filter(|id| cancel.contains_goal(id)).collect();
+                    server.respond_to_cancel_requests(&cancel, hit.iter().copied()).await.unwrap();
+                    if !hit.is_empty()
+                        && let Some(tx) = canceled_tx.take()
+                    {
+                        let _ = tx.send(());
+                    }
+                }
+            }
+        }
+    });
+    let arm_args = [
+        "-p",
+        "follow_joint_trajectory_action:=/stalled/follow_joint_trajectory",
+        "-p",
+        "timeout_slack:=1.0",
+    ];
+    let (got, _, nodes) = failed_first_step("arm_episode_stalled", STALL_DOMAIN, &arm_args).await;
+    assert!(
+        got.reason.contains("the arm did not execute step 1")
+            && got
+                .reason
+                .contains("goal timed out on /stalled/follow_joint_trajectory"),
+        "{}",
+        got.reason
+    );
+    tokio::time::timeout(Duration::from_secs(10), canceled_rx)
+        .await
+        .expect("arm_commander canceled the timed-out goal")
+        .unwrap();
+    let log = nodes.log("arm_commander");
+    assert!(log.contains("step 1 failed: goal timed out"), "{log}");
+    stalled.abort();
 }
