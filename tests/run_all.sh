@@ -7,9 +7,9 @@
 # start, the examples and the test executables are all built with `--release` in one
 # cargo invocation, so every dependency is compiled once and both cores stay busy
 # (clippy's check pass shares the same profile's build scripts and macros). Each crate
-# has one integration-test binary. The interop tests' Python venv (pip downloads,
-# three small CMake builds) is set up in the background from the start, at low CPU
-# priority, and waited for before those tests.
+# has one integration-test binary. (Setting up the interop tests' venv in the
+# background from the start was tried: on 2 cores clippy then took 157-199 s instead
+# of 77 s, more than the venv's own 73 s that it hid.)
 #
 # Usage: tests/run_all.sh            (from anywhere)
 set -euo pipefail
@@ -31,15 +31,10 @@ step() {
     step_t0=$SECONDS
     printf '\n==> %s\n' "$*"
 }
-ros_env_pid=""
-ros_env_log="$repo/target/setup_ros_env.log"
 summary() {
     local rc=$?
     end_step
     step_name=""
-    if [ -n "$ros_env_pid" ] && kill -0 "$ros_env_pid" 2>/dev/null; then
-        kill -- "-$ros_env_pid" 2>/dev/null || true
-    fi
     printf '\n==> step times\n'
     printf '%s\n' "${STEPS[@]}"
     printf '%5ds  total\n' "$((SECONDS - t_all))"
@@ -49,15 +44,6 @@ trap summary EXIT
 
 step "rustfmt"
 cargo fmt --all --check
-
-interop=0
-if [ -x tests/python/run_tests.sh ]; then
-    interop=1
-    mkdir -p target
-    printf 'ROS 2 test peer set-up in the background: %s\n' "$ros_env_log"
-    setsid nice -n 10 bash tests/setup_ros_env.sh >"$ros_env_log" 2>&1 &
-    ros_env_pid=$!
-fi
 
 step "clippy (-D warnings)"
 cargo clippy --release --workspace --all-targets --locked -- -D warnings
@@ -95,15 +81,9 @@ else
     docker run --rm vantage:test datagen --samples 1 --searches 1 --out /tmp/data
 fi
 
-if [ "$interop" = 1 ]; then
-    step "rclpy interop tests (real ROS 2 Jazzy peer)"
-    ros_env_rc=0
-    wait "$ros_env_pid" || ros_env_rc=$?
-    ros_env_pid=""
-    cat "$ros_env_log"
-    STEPS+=("$(printf '%5s  %s' "$(sed -n 's/.*(total \([0-9]*\)s)$/\1s/p' "$ros_env_log")" \
-        "ROS 2 test peer set-up (in the background since rustfmt)")")
-    [ "$ros_env_rc" -eq 0 ] || { echo "tests/setup_ros_env.sh failed (exit $ros_env_rc)"; exit 1; }
+if [ -x tests/python/run_tests.sh ]; then
+    step "rclpy interop tests (real ROS 2 Jazzy peer; sets up its venv on first use)"
+    bash tests/setup_ros_env.sh
     bash tests/python/run_tests.sh
 fi
 end_step
