@@ -171,6 +171,14 @@ mod tests {
     use super::*;
     use crate::EvalParams;
 
+    /// A figure's subtitle, its wrapped lines joined by spaces.
+    fn subtitle(fig: &Figure) -> String {
+        fig.labels(Role::Subtitle)
+            .map(|l| l.text.as_str())
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+
     /// A report with the shipped evaluation's objects and methods (names are what
     /// the layout depends on) and made-up rates.
     fn report() -> EvalReport {
@@ -232,11 +240,7 @@ mod tests {
                 Vec::<String>::new(),
                 "{name}"
             );
-            let sub: Vec<&str> = fig
-                .labels(Role::Subtitle)
-                .map(|l| l.text.as_str())
-                .collect();
-            let sub = sub.join(" ");
+            let sub = subtitle(fig);
             assert!(
                 sub.contains("200 poses") && sub.contains("seed 0") && sub.contains("200 starts"),
                 "{name}: {sub}"
@@ -257,11 +261,7 @@ mod tests {
             success_vs_steps(&noisy, "all").unwrap(),
         ] {
             assert_eq!(fig.layout_problems().unwrap(), Vec::<String>::new());
-            let sub: Vec<&str> = fig
-                .labels(Role::Subtitle)
-                .map(|l| l.text.as_str())
-                .collect();
-            let sub = sub.join(" ");
+            let sub = subtitle(&fig);
             assert!(
                 sub.contains("camera d435_depth (848x480, fx 433.0), noise d435"),
                 "{sub}"
@@ -272,11 +272,7 @@ mod tests {
         let groups = r.params.objects.len() + 1;
         assert_eq!(fig5.count(Tag::Bar), 2 * groups);
         assert_eq!(fig5.count(Tag::Interval), 3 * fig5.count(Tag::Bar));
-        let sub: String = fig5
-            .labels(Role::Subtitle)
-            .map(|l| l.text.as_str())
-            .collect::<Vec<_>>()
-            .join(" ");
+        let sub = subtitle(fig5);
         assert!(
             sub.contains("5 objects (square_prism, rectangular_prism, drill, glass, bowl)"),
             "{sub}"
@@ -310,11 +306,7 @@ mod tests {
         );
         let fig5 = success_by_object(&r).unwrap();
         assert!(!fig5.labels(Role::Legend).any(|l| l.text.contains("oracle")));
-        let sub: String = fig5
-            .labels(Role::Subtitle)
-            .map(|l| l.text.as_str())
-            .collect::<Vec<_>>()
-            .join(" ");
+        let sub = subtitle(&fig5);
         assert!(sub.contains("only 2 steps"), "{sub}");
         // The table reports it to its depth only.
         let table = r.table();
