@@ -3,6 +3,7 @@
 //! `/viewsphere/step`; episodes end with the in-process runner's `/grasp_result`, and a
 //! step the arm cannot execute ends the episode with the executor's reason.
 
+use crate::robustness::Episodes;
 use crate::same_episode;
 
 use std::sync::Arc;
@@ -10,7 +11,7 @@ use std::time::Duration;
 
 use vantage_episode::{EpisodeConfig, run_sim_episode};
 use vantage_integration_tests::{Nodes, context};
-use vantage_msgs::vantage_msgs::{GraspResult, StartEpisode, StepStatus};
+use vantage_msgs::vantage_msgs::{GraspResult, StepStatus};
 use vantage_ros::{NoParams, NodeHandle, RosArgs, qos};
 
 const EQUAL_DOMAIN: u16 = 73;
@@ -37,18 +38,10 @@ fn start(test: &str, domain: u16, arm_args: &[&str]) -> Nodes {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn episodes_through_the_trajectory_action_equal_in_process_episodes() {
     let mut nodes = start("arm_episode_over_dds", EQUAL_DOMAIN, &[]);
-    let ctx = context(EQUAL_DOMAIN).unwrap();
-    let mut node =
-        NodeHandle::<NoParams>::with_context(&ctx, "arm_episode_test", &RosArgs::default())
-            .unwrap();
-    let results = node
-        .subscription::<GraspResult>("/grasp_result", qos::transient_local())
-        .unwrap();
-    let statuses = node
+    let mut episodes = Episodes::new(EQUAL_DOMAIN, "arm_episode_test");
+    let statuses = episodes
+        .node
         .subscription::<StepStatus>("/arm_commander/status", qos::default())
-        .unwrap();
-    let client = node
-        .client::<StartEpisode>("/viewpoint_policy/start_episode")
         .unwrap();
     let robot = Arc::new(vantage_sim::Robot::default_arm());
     let config = EpisodeConfig::default();
@@ -56,14 +49,9 @@ async fn episodes_through_the_trajectory_action_equal_in_process_episodes() {
     for (object, seed, policy) in [("drill", 3u64, "heuristic"), ("bowl", 5, "heuristic")] {
         let mut p = vantage_policy::policy_from_spec(policy, seed).unwrap();
         let want = run_sim_episode(object, seed, p.as_mut(), robot.clone(), &config).unwrap();
-        let got = same_episode::run_episode(
-            &node,
-            &client,
-            &results,
-            (object, seed, policy),
-            Duration::from_secs(180),
-        )
-        .await;
+        let got = episodes
+            .run((object, seed, policy), Duration::from_secs(180))
+            .await;
         same_episode::assert_same_episode(&got, &want, &format!("{object} seed {seed} {policy}"));
         // Every step went through the action and arrived.
         for k in 1..=got.steps {
@@ -90,23 +78,11 @@ async fn failed_first_step(
     arm_args: &[&str],
 ) -> (GraspResult, Duration, Nodes) {
     let mut nodes = start(test, domain, arm_args);
-    let ctx = context(domain).unwrap();
-    let mut node = NodeHandle::<NoParams>::with_context(&ctx, test, &RosArgs::default()).unwrap();
-    let results = node
-        .subscription::<GraspResult>("/grasp_result", qos::transient_local())
-        .unwrap();
-    let client = node
-        .client::<StartEpisode>("/viewpoint_policy/start_episode")
-        .unwrap();
+    let episodes = Episodes::new(domain, test);
     let asked = std::time::Instant::now();
-    let got = same_episode::run_episode(
-        &node,
-        &client,
-        &results,
-        ("drill", 3, "heuristic"),
-        Duration::from_secs(180),
-    )
-    .await;
+    let got = episodes
+        .run(("drill", 3, "heuristic"), Duration::from_secs(180))
+        .await;
     let took = asked.elapsed();
     assert!(!got.success, "{got:?}");
     assert!(nodes.all_running());

@@ -2,15 +2,14 @@
 //! `/viewpoint_policy/start_episode` end with the `/grasp_result` of the in-process
 //! runner for the same object, seed and policy.
 
+use crate::robustness::Episodes;
 use crate::same_episode;
 
 use std::sync::Arc;
 use std::time::Duration;
 
 use vantage_episode::{EpisodeConfig, run_sim_episode};
-use vantage_integration_tests::{Nodes, context};
-use vantage_msgs::vantage_msgs::{GraspResult, StartEpisode};
-use vantage_ros::{NoParams, NodeHandle, RosArgs, qos};
+use vantage_integration_tests::Nodes;
 
 const DOMAIN: u16 = 31;
 const NODES: [&str; 4] = [
@@ -27,15 +26,7 @@ async fn dds_episodes_equal_in_process_episodes() {
         nodes.spawn(n, &[]).unwrap();
     }
     nodes.wait_for_logs(" up", Duration::from_secs(30)).unwrap();
-    let ctx = context(DOMAIN).unwrap();
-    let mut node =
-        NodeHandle::<NoParams>::with_context(&ctx, "episode_test", &RosArgs::default()).unwrap();
-    let results = node
-        .subscription::<GraspResult>("/grasp_result", qos::transient_local())
-        .unwrap();
-    let client = node
-        .client::<StartEpisode>("/viewpoint_policy/start_episode")
-        .unwrap();
+    let episodes = Episodes::new(DOMAIN, "episode_test");
     let robot = Arc::new(vantage_sim::Robot::default_arm());
     let config = EpisodeConfig::default();
     let mut multi_step = false;
@@ -46,14 +37,9 @@ async fn dds_episodes_equal_in_process_episodes() {
     ] {
         let mut p = vantage_policy::policy_from_spec(policy, seed).unwrap();
         let want = run_sim_episode(object, seed, p.as_mut(), robot.clone(), &config).unwrap();
-        let got = same_episode::run_episode(
-            &node,
-            &client,
-            &results,
-            (object, seed, policy),
-            Duration::from_secs(120),
-        )
-        .await;
+        let got = episodes
+            .run((object, seed, policy), Duration::from_secs(120))
+            .await;
         same_episode::assert_same_episode(&got, &want, &format!("{object} seed {seed} {policy}"));
         multi_step |= want.steps >= 2;
     }

@@ -1,5 +1,6 @@
-//! Shared by the robustness tests that run whole episodes: the node set with short
-//! timeouts, and a test node that starts episodes and reads `/grasp_result`.
+//! Shared by the tests that run whole episodes over DDS (robustness, episode, arm):
+//! the node set with short timeouts, and a test node that starts episodes and reads
+//! `/grasp_result`.
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -80,6 +81,19 @@ impl Episodes {
             results,
             start,
         }
+    }
+
+    /// Runs episode `object`, `seed`, `policy` to its `/grasp_result`
+    /// ([`run_episode`](crate::same_episode::run_episode)).
+    pub async fn run(&self, episode: (&str, u64, &str), result_timeout: Duration) -> GraspResult {
+        crate::same_episode::run_episode(
+            &self.node,
+            &self.start,
+            &self.results,
+            episode,
+            result_timeout,
+        )
+        .await
     }
 
     /// Calls `start_episode`, re-sent while lost (discovery included, 30 s at most).
